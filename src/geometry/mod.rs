@@ -1,0 +1,6 @@
+//! Geometry: closest points between segments, GJK distance between convex polytopes, and the
+//! coarse primitives (elliptic cylinders, spheres) whose support values bound link distances.
+
+pub mod gjk;
+pub mod primitives;
+pub mod segment;

@@ -1,0 +1,1 @@
+//! Closest points between two 3-D segments (closed form).

@@ -1,0 +1,27 @@
+//! # dual-arm-guard
+//!
+//! A real-time mutual collision guard for two PUMA 560 arms, after Lee & Won, "Hierarchical
+//! Model-based Real-Time Collision-Free Trajectory Control for a Dual Arm Robot System".
+//!
+//! Each control sample the guard runs both arms' forward kinematics, bounds every link pair's
+//! distance from below with elliptic-cylinder / sphere models, runs GJK on the convex link
+//! polytopes only where a bound could still beat the best exact distance, builds both arms'
+//! Jacobians at the closest points and turns the distance into a virtual impedance force mapped
+//! to joint torque corrections `Δτ = Jᵀ Δf`.
+//!
+//! The crate follows a Model / Data split: [`guard::Model`] is the immutable description
+//! (robots, geometry, gains); [`guard::Data`] is the per-instance workspace (frames, world-frame
+//! vertices, filter state). [`guard::step`] borrows both and never allocates.
+//!
+//! Layers: [`geometry`] (segments, GJK, coarse primitives), [`robot`] (PUMA 560 kinematics and
+//! dynamics), [`guard`] (the two-stage distance, impedance law and step). The C ABI and the FMI
+//! 2.0 co-simulation interface are thin layers over [`guard`].
+
+pub mod geometry;
+pub mod guard;
+pub mod robot;
+
+/// 3-vector of `f64`, the only vector type the crate uses.
+pub type Vec3 = nalgebra::Vector3<f64>;
+/// 3×3 rotation matrix.
+pub type Mat3 = nalgebra::Matrix3<f64>;
