@@ -1,1 +1,193 @@
-//! The guard.
+//! The guard: per control sample, forward kinematics → two-stage distance → Jacobians at the
+//! closest points → impedance force → joint torque corrections (eq. 20-26).
+//!
+//! [`Model`] is immutable and shareable; [`Data`] is one instance's workspace. [`step`] borrows
+//! both, allocates nothing and has bounded work (GJK iterations are capped).
+
+pub mod data;
+pub mod distance;
+pub mod impedance;
+pub mod model;
+
+pub use data::Data;
+pub use distance::Separation;
+pub use impedance::{ImpedanceState, Repulsion};
+pub use model::{Body, DistanceMode, Gains, GuardConfig, Model};
+
+use crate::robot::puma560::{limit_violations, point_jacobian, DOF};
+use crate::Vec3;
+use std::fmt;
+
+/// Why a call was refused. Every variant leaves [`Data`] unchanged.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Error {
+    /// A slice argument has the wrong number of elements.
+    WrongLength {
+        /// The argument's name.
+        arg: &'static str,
+        /// Elements required.
+        expected: usize,
+        /// Elements given.
+        got: usize,
+    },
+    /// An argument holds NaN or ±∞.
+    NonFinite {
+        /// The argument's name.
+        arg: &'static str,
+        /// Index of the first bad element.
+        index: usize,
+    },
+    /// The time step is not a finite positive number.
+    InvalidTimeStep(f64),
+    /// A configuration value is out of range.
+    InvalidConfig(&'static str),
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::WrongLength { arg, expected, got } => {
+                write!(f, "{arg} must have {expected} elements, got {got}")
+            }
+            Error::NonFinite { arg, index } => write!(f, "{arg}[{index}] is not a finite number"),
+            Error::InvalidTimeStep(dt) => write!(f, "time step must be finite and > 0, got {dt}"),
+            Error::InvalidConfig(why) => write!(f, "invalid configuration: {why}"),
+        }
+    }
+}
+
+impl std::error::Error for Error {}
+
+/// Everything one step computes.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Output {
+    /// Joint torque corrections of arm 1, `J1ᵀ Δf1` (N·m).
+    pub dtau1: [f64; DOF],
+    /// Joint torque corrections of arm 2, `J2ᵀ Δf2` (N·m).
+    pub dtau2: [f64; DOF],
+    /// Minimum distance between the arms (m); 0 in contact.
+    pub distance: f64,
+    /// Its rate `ḋ` from the joint velocities (m/s); 0 in contact.
+    pub distance_rate: f64,
+    /// Closest point on arm 1 (world frame, m).
+    pub p1: [f64; 3],
+    /// Closest point on arm 2 (world frame, m).
+    pub p2: [f64; 3],
+    /// Unit direction from arm 1 towards arm 2 of the repulsion (world frame).
+    pub normal: [f64; 3],
+    /// Link of arm 1 carrying `p1` (2, 3, 4, or 6 for the wrist + gripper).
+    pub link1: u8,
+    /// Link of arm 2 carrying `p2`.
+    pub link2: u8,
+    /// The impedance law's terms, with the repulsion magnitude `F` (N).
+    pub repulsion: Repulsion,
+    /// Whether the arms touch or overlap.
+    pub collision: bool,
+    /// Whether any joint angle is beyond its limit (the step still computes).
+    pub limit_warning: bool,
+    /// Joints beyond their limits, arm 1 (bit `i` for joint `i + 1`).
+    pub limit_mask1: u8,
+    /// Joints beyond their limits, arm 2.
+    pub limit_mask2: u8,
+    /// GJK calls made this step.
+    pub gjk_calls: u32,
+    /// Most GJK iterations of any call this step.
+    pub gjk_iterations: u32,
+}
+
+/// Copies a 6-element slice into an array after checking its length and finiteness.
+pub fn joint_array(arg: &'static str, v: &[f64]) -> Result<[f64; DOF], Error> {
+    let a: [f64; DOF] = v.try_into().map_err(|_| Error::WrongLength {
+        arg,
+        expected: DOF,
+        got: v.len(),
+    })?;
+    if let Some(index) = a.iter().position(|x| !x.is_finite()) {
+        return Err(Error::NonFinite { arg, index });
+    }
+    Ok(a)
+}
+
+/// One control sample: torque corrections for joint angles `q1, q2` (rad) and velocities
+/// `dq1, dq2` (rad/s) of arms 1 and 2, `dt` seconds after the previous sample.
+///
+/// Errors (wrong lengths, non-finite values, `dt ≤ 0`) leave `data` untouched. Joint angles
+/// beyond the limits are reported in [`Output::limit_warning`] and computed anyway.
+pub fn step(
+    model: &Model,
+    data: &mut Data,
+    dt: f64,
+    q1: &[f64],
+    dq1: &[f64],
+    q2: &[f64],
+    dq2: &[f64],
+) -> Result<Output, Error> {
+    let q1 = joint_array("q1", q1)?;
+    let dq1 = joint_array("dq1", dq1)?;
+    let q2 = joint_array("q2", q2)?;
+    let dq2 = joint_array("dq2", dq2)?;
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(Error::InvalidTimeStep(dt));
+    }
+    let cfg = model.config();
+    let sep = distance::distance(model, data, &q1, &q2, cfg.mode);
+    let bodies = model.bodies();
+    let j1 = point_jacobian(&data.frames[0], bodies[sep.body1].frame, &sep.p1);
+    let j2 = point_jacobian(&data.frames[1], bodies[sep.body2].frame, &sep.p2);
+    let n12 = sep.normal;
+    let v1 = j1 * nalgebra::Vector6::from(dq1);
+    let v2 = j2 * nalgebra::Vector6::from(dq2);
+    let d_rate = if sep.collision {
+        0.0
+    } else {
+        n12.dot(&(v2 - v1))
+    };
+
+    let (rep, next) = impedance::evaluate(
+        cfg,
+        &data.impedance,
+        sep.distance,
+        d_rate,
+        sep.collision,
+        dt,
+    );
+    data.impedance = next;
+
+    // Eq. 22: arm 1 is pushed along n21 = −n12, arm 2 along n12; eq. 25: Δτ = Jᵀ Δf.
+    let df1: Vec3 = -n12 * rep.force;
+    let df2: Vec3 = n12 * rep.force;
+    let t1 = j1.transpose() * df1;
+    let t2 = j2.transpose() * df2;
+    let (m1, m2) = (limit_violations(&q1), limit_violations(&q2));
+    Ok(Output {
+        dtau1: t1.into(),
+        dtau2: t2.into(),
+        distance: sep.distance,
+        distance_rate: d_rate,
+        p1: sep.p1.into(),
+        p2: sep.p2.into(),
+        normal: n12.into(),
+        link1: sep.link1,
+        link2: sep.link2,
+        repulsion: rep,
+        collision: sep.collision,
+        limit_warning: (m1 | m2) != 0,
+        limit_mask1: m1,
+        limit_mask2: m2,
+        gjk_calls: sep.gjk_calls,
+        gjk_iterations: sep.gjk_iterations,
+    })
+}
+
+/// The minimum distance for joint angles `q1, q2` only; the impedance state is not touched.
+pub fn distance_only(
+    model: &Model,
+    data: &mut Data,
+    q1: &[f64],
+    q2: &[f64],
+    mode: DistanceMode,
+) -> Result<Separation, Error> {
+    let q1 = joint_array("q1", q1)?;
+    let q2 = joint_array("q2", q2)?;
+    Ok(distance::distance(model, data, &q1, &q2, mode))
+}

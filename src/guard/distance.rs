@@ -1,0 +1,197 @@
+//! The exact two-stage distance between the arms (method.md §3).
+//!
+//! Stage 1 bounds every link pair's distance from below with the coarse models
+//! ([`coarse_bound`]); stage 2 runs GJK on pairs in increasing order of bound and stops as soon
+//! as the next bound is not below the best exact distance found. Since no pair whose bound is at
+//! least the best can beat it, the answer is the all-pairs minimum. Ties between pairs break
+//! towards the lower pair index in both modes, so both give the same witness points.
+
+use super::data::Data;
+use super::model::{DistanceMode, Model};
+use crate::geometry::gjk;
+use crate::geometry::primitives::coarse_bound;
+use crate::robot::puma560::{forward_kinematics, DOF};
+use crate::Vec3;
+
+/// Bounds are lowered by this much before pruning, so that a bound that is tight (a box edge on
+/// its cylinder's surface) and rounded up by a few ulps never prunes the true minimum.
+const PRUNE_MARGIN: f64 = 1e-9;
+
+/// The closest pair of bodies between the two arms.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Separation {
+    /// Minimum distance between the arms' polytopes (m); 0 in contact.
+    pub distance: f64,
+    /// Closest point on arm 1 (world frame).
+    pub p1: Vec3,
+    /// Closest point on arm 2 (world frame).
+    pub p2: Vec3,
+    /// Unit vector from arm 1 towards arm 2 along which the repulsion acts: `(p2 − p1)/d` when
+    /// separated; in contact, see [`Separation::collision`].
+    pub normal: Vec3,
+    /// Index of arm 1's body in [`Model::bodies`].
+    pub body1: usize,
+    /// Index of arm 2's body.
+    pub body2: usize,
+    /// Link number of arm 1's body.
+    pub link1: u8,
+    /// Link number of arm 2's body.
+    pub link2: u8,
+    /// Whether the closest bodies touch or overlap. The distance is then 0 and `normal` is the
+    /// documented stand-in for the separating direction: the shortest vector between the two
+    /// bodies' principal axes, or failing that between their vertex centroids, or between the
+    /// bases.
+    pub collision: bool,
+    /// GJK calls made.
+    pub gjk_calls: u32,
+    /// The most GJK iterations any call needed.
+    pub gjk_iterations: u32,
+}
+
+/// Runs forward kinematics for both arms into `data.frames`, then [`separation`].
+pub fn distance(
+    model: &Model,
+    data: &mut Data,
+    q1: &[f64; DOF],
+    q2: &[f64; DOF],
+    mode: DistanceMode,
+) -> Separation {
+    forward_kinematics(model.base(0), q1, &mut data.frames[0]);
+    forward_kinematics(model.base(1), q2, &mut data.frames[1]);
+    separation(model, data, mode)
+}
+
+/// The minimum distance for the frames already in `data.frames`.
+pub fn separation(model: &Model, data: &mut Data, mode: DistanceMode) -> Separation {
+    let bodies = model.bodies();
+    let n = bodies.len();
+    for arm in 0..2 {
+        let frames = &data.frames[arm];
+        for (k, b) in bodies.iter().enumerate() {
+            data.coarse[arm][k] = b
+                .coarse
+                .transformed(&frames.rot[b.frame], &frames.origin[b.frame]);
+        }
+        data.fresh[arm].fill(false);
+    }
+
+    let mut best = Candidate::none();
+    match mode {
+        DistanceMode::AllPairs => {
+            for k in 0..n * n {
+                best.consider(model, data, k, n);
+            }
+        }
+        DistanceMode::Hierarchical => {
+            for k in 0..n * n {
+                let (i, j) = (k / n, k % n);
+                let b = coarse_bound(&data.coarse[0][i], &data.coarse[1][j]).bound;
+                data.order[k] = (b - PRUNE_MARGIN, k as u32);
+            }
+            // Unstable sort never allocates; the index breaks ties, so the order is total.
+            data.order
+                .sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            for idx in 0..n * n {
+                let (bound, k) = data.order[idx];
+                if bound >= best.distance {
+                    break;
+                }
+                best.consider(model, data, k as usize, n);
+            }
+        }
+    }
+    best.finish(model, data, n)
+}
+
+struct Candidate {
+    distance: f64,
+    pair: usize,
+    p1: Vec3,
+    p2: Vec3,
+    collision: bool,
+    calls: u32,
+    iterations: u32,
+}
+
+impl Candidate {
+    fn none() -> Self {
+        Self {
+            distance: f64::INFINITY,
+            pair: usize::MAX,
+            p1: Vec3::zeros(),
+            p2: Vec3::zeros(),
+            collision: false,
+            calls: 0,
+            iterations: 0,
+        }
+    }
+
+    fn consider(&mut self, model: &Model, data: &mut Data, pair: usize, n: usize) {
+        let (i, j) = (pair / n, pair % n);
+        data.ensure_vertices(model, 0, i);
+        data.ensure_vertices(model, 1, j);
+        let r = gjk::distance(
+            &data.vertices[0][i][..],
+            &data.vertices[1][j][..],
+            model.gjk_config(),
+        );
+        self.calls += 1;
+        self.iterations = self.iterations.max(r.iterations);
+        let d = if r.intersecting { 0.0 } else { r.distance };
+        if d < self.distance || (d == self.distance && pair < self.pair) {
+            *self = Self {
+                distance: d,
+                pair,
+                p1: r.p1,
+                p2: r.p2,
+                collision: r.intersecting,
+                ..*self
+            };
+        }
+    }
+
+    fn finish(self, model: &Model, data: &Data, n: usize) -> Separation {
+        let (i, j) = (self.pair / n, self.pair % n);
+        let gap = self.p2 - self.p1;
+        let normal = if !self.collision && self.distance > 0.0 {
+            gap / self.distance
+        } else {
+            contact_direction(model, data, i, j)
+        };
+        let bodies = model.bodies();
+        Separation {
+            distance: self.distance,
+            p1: self.p1,
+            p2: self.p2,
+            normal,
+            body1: i,
+            body2: j,
+            link1: bodies[i].link,
+            link2: bodies[j].link,
+            collision: self.collision,
+            gjk_calls: self.calls,
+            gjk_iterations: self.iterations,
+        }
+    }
+}
+
+/// A direction from arm 1's body `i` towards arm 2's body `j` when they are in contact, where
+/// the closest points no longer define one. Never zero.
+fn contact_direction(model: &Model, data: &Data, i: usize, j: usize) -> Vec3 {
+    let cb = coarse_bound(&data.coarse[0][i], &data.coarse[1][j]);
+    let axes = cb.c2 - cb.c1;
+    if axes.norm() > 1e-9 {
+        return axes.normalize();
+    }
+    let centroid = |vs: &[Vec3]| vs.iter().fold(Vec3::zeros(), |a, v| a + v) / vs.len() as f64;
+    let c = centroid(&data.vertices[1][j]) - centroid(&data.vertices[0][i]);
+    if c.norm() > 1e-9 {
+        return c.normalize();
+    }
+    let bases = model.base(1).origin() - model.base(0).origin();
+    if bases.norm() > 1e-9 {
+        bases.normalize()
+    } else {
+        Vec3::y()
+    }
+}

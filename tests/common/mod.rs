@@ -1,0 +1,46 @@
+//! Shared test helpers: a deterministic PRNG and random configurations within joint limits.
+#![allow(dead_code)]
+
+use dual_arm_guard::robot::puma560::{DOF, Q_MAX, Q_MIN};
+
+/// splitmix64: tiny, deterministic, good enough to spread test cases.
+pub struct Rng(pub u64);
+
+impl Rng {
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [0, 1).
+    pub fn unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+
+    /// A joint configuration uniformly within the limits.
+    pub fn config(&mut self) -> [f64; DOF] {
+        let mut q = [0.0; DOF];
+        for i in 0..DOF {
+            q[i] = self.range(Q_MIN[i], Q_MAX[i]);
+        }
+        q
+    }
+}
+
+pub const DEG: f64 = std::f64::consts::PI / 180.0;
+
+/// The reference sweep of puma560.md: arm 1 holds (0, 0, −180°, 0, 0, 0) plus the sweep angle on
+/// joint 1; arm 2 holds (−15°, 50°, −170°, 0, 0, 0).
+pub fn scenario_a(sweep: f64) -> ([f64; DOF], [f64; DOF]) {
+    (
+        [sweep, 0.0, -180.0 * DEG, 0.0, 0.0, 0.0],
+        [-15.0 * DEG, 50.0 * DEG, -170.0 * DEG, 0.0, 0.0, 0.0],
+    )
+}
