@@ -1,1 +1,57 @@
-fn main() {}
+//! Project automation: `cargo xtask <command>` (see `cargo xtask help`).
+//!
+//! Each area of the product owns a module with its commands; `test` runs them all in the order
+//! a fresh machine needs: system packages, Python venv, FMU build, Rust tests, C/C++ examples,
+//! Python tests.
+
+mod ffi;
+mod fmu;
+mod paper;
+mod setup;
+mod util;
+
+use std::process::ExitCode;
+
+const HELP: &str = "\
+cargo xtask <command>
+
+  test            install what the tests need, then run every test (the README's test command)
+  fmu             build fmu/DualArmGuard.fmu (also: cargo fmu)
+  paper [ARGS]    build the FMU and co-simulate the paper's scenarios (also: cargo paper)
+  header [--check] regenerate include/dual_arm_guard.h with cbindgen (--check: fail if stale)
+  setup           install system packages and the Python venv only";
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let rest = if args.is_empty() { &[][..] } else { &args[1..] };
+    let result = match args.first().map(String::as_str) {
+        Some("test") => test(),
+        Some("fmu") => fmu::build().map(|_| ()),
+        Some("paper") => paper::run(rest),
+        Some("header") => ffi::header(rest.iter().any(|a| a == "--check")),
+        Some("setup") => setup::all(),
+        Some("help") | Some("-h") | Some("--help") | None => {
+            println!("{HELP}");
+            Ok(())
+        }
+        Some(other) => Err(format!("unknown command '{other}'\n\n{HELP}")),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("xtask: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Everything, in the order a fresh machine needs it.
+fn test() -> Result<(), String> {
+    setup::all()?;
+    fmu::build()?;
+    util::cargo(&["test", "--workspace", "--release"])?;
+    ffi::test()?;
+    fmu::test()?;
+    paper::test()?;
+    Ok(())
+}
