@@ -1,1 +1,572 @@
-//! GJK distance between convex polytopes.
+//! GJK distance between convex polytopes, with witness points.
+//!
+//! The outer loop is the one of Gilbert, Johnson & Keerthi (1988): work on the Minkowski
+//! difference `K = conv{x − y : x ∈ A, y ∈ B}` through its support map
+//! `s_K(η) = s_A(η) − s_B(−η)`, keep a simplex `W ⊂ K` and its point `ν` closest to the
+//! origin, stop when the duality gap `g(ν) = |ν|² + h_K(−ν) = |ν|² − ν·s_K(−ν)` is small,
+//! otherwise replace `W` by the smallest subset of `W ∪ {s_K(−ν)}` whose hull contains the
+//! new closest point.
+//!
+//! # Sub-algorithm: signed volumes, not Johnson's
+//!
+//! The closest point of a 1-, 2- or 3-simplex is found with the signed-volumes method of
+//! Montanari, Petrinic & Barbieri (2017, ACM TOG 36(3)). Johnson's sub-algorithm decides the
+//! supporting face from cofactor signs of the Gram system of edge vectors; those cofactors
+//! are products of differences of dot products and lose all significant digits when the
+//! simplex is flat, which the Minkowski difference of two boxes produces all the time
+//! (parallel faces give coplanar support points). Johnson's procedure then picks a wrong or
+//! empty subset and GJK cycles or stalls. Signed volumes instead (a) projects the origin
+//! onto the affine hull first, (b) takes barycentric coordinates as ratios of signed
+//! volumes/areas in the best-conditioned coordinate projection, and (c) on a sign mismatch
+//! recurses into exactly the faces the origin lies beyond and keeps the closest, so a
+//! degenerate simplex only ever falls back to its (well-conditioned) faces. That is the
+//! property the 1e-9 m acceptance target needs; the reference pairs are all met with it
+//! (see `tests/gjk.rs`, which prints per-class error and iteration statistics).
+//!
+//! Barycentric weights are carried with every simplex vertex, so the witness points are
+//! `p1 = Σ λᵢ aᵢ`, `p2 = Σ λᵢ bᵢ` over the original polytope vertices and lie in the hulls by
+//! construction (weights are non-negative and sum to one).
+//!
+//! # Real-time properties
+//!
+//! No heap allocation, at most [`GjkConfig::max_iterations`] support evaluations (plus the
+//! fixed-size sub-algorithm work per iteration), deterministic tie-breaking. NaN input never
+//! panics or loops: the iteration stops with [`GjkStatus::Degenerate`].
+
+use crate::Vec3;
+
+/// Tolerances and iteration cap of the GJK distance query.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GjkConfig {
+    /// Relative tolerance on the duality gap: stop when `g(ν) ≤ rel_tol·|ν|²`, which bounds
+    /// the relative distance error by `rel_tol`.
+    pub rel_tol: f64,
+    /// Absolute tolerance in metres. Stop when `g(ν) ≤ abs_tol·|ν|` (distance error at most
+    /// `abs_tol`), and report the hulls as intersecting when `|ν| ≤ abs_tol`.
+    pub abs_tol: f64,
+    /// Maximum number of support-map evaluations after the initial simplex.
+    pub max_iterations: u32,
+}
+
+impl Default for GjkConfig {
+    /// `rel_tol = 1e-12`, `abs_tol = 1e-10` m, `max_iterations = 128`.
+    ///
+    /// The tolerances sit just above the floating-point noise of the duality gap for
+    /// metre-scale coordinates, so the result is accurate to ~1e-10 m, an order of magnitude
+    /// inside the 1e-9 m the crate's tests demand. Polytope pairs of up to 256 vertices
+    /// converge in well under 30 iterations; 128 only bounds pathological input.
+    fn default() -> Self {
+        Self {
+            rel_tol: 1e-12,
+            abs_tol: 1e-10,
+            max_iterations: 128,
+        }
+    }
+}
+
+/// How a GJK query ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GjkStatus {
+    /// The duality gap met the tolerances, or the hulls were found to intersect.
+    Converged,
+    /// The iteration cap was hit; the result is the best simplex found.
+    MaxIterations,
+    /// Numerical stall (no decrease of `|ν|`, a repeated support point, or non-finite
+    /// values); the result is the best simplex found.
+    Degenerate,
+}
+
+/// Result of a GJK distance query.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Proximity {
+    /// Euclidean distance between the hulls; `0` when they touch or overlap.
+    pub distance: f64,
+    /// Witness point in `conv(a)`.
+    pub p1: Vec3,
+    /// Witness point in `conv(b)`; `|p1 − p2| = distance` up to rounding, and at most
+    /// `abs_tol` when `intersecting`.
+    pub p2: Vec3,
+    /// The hulls touch or overlap (closest distance at most [`GjkConfig::abs_tol`]).
+    pub intersecting: bool,
+    /// Support-map evaluations performed after the initial simplex.
+    pub iterations: u32,
+    /// How the iteration ended.
+    pub status: GjkStatus,
+}
+
+/// Support map of a convex set.
+pub trait SupportMap {
+    /// A point of the set farthest along `dir`, and an index identifying it (the vertex
+    /// index for polytopes). Need not be unique; must be deterministic.
+    fn support(&self, dir: &Vec3) -> (Vec3, usize);
+
+    /// The point with the given index, if the set has indexed vertices.
+    ///
+    /// Used only by [`distance_warm`] to rebuild the previous simplex; the default (`None`)
+    /// makes warm starts fall back to the previous search direction.
+    fn vertex(&self, index: usize) -> Option<Vec3> {
+        let _ = index;
+        None
+    }
+}
+
+impl SupportMap for [Vec3] {
+    /// Brute-force maximum over the vertices, first one on ties. An empty slice returns the
+    /// origin with index `usize::MAX` (callers validate their polytopes beforehand).
+    #[inline]
+    fn support(&self, dir: &Vec3) -> (Vec3, usize) {
+        let mut best = usize::MAX;
+        let mut best_dot = f64::NEG_INFINITY;
+        for (i, v) in self.iter().enumerate() {
+            let d = v.dot(dir);
+            // `best == usize::MAX` picks the first vertex even when every product is NaN.
+            if d > best_dot || best == usize::MAX {
+                best_dot = d;
+                best = i;
+            }
+        }
+        match self.get(best) {
+            Some(v) => (*v, best),
+            None => (Vec3::zeros(), usize::MAX),
+        }
+    }
+
+    #[inline]
+    fn vertex(&self, index: usize) -> Option<Vec3> {
+        self.get(index).copied()
+    }
+}
+
+impl<const N: usize> SupportMap for [Vec3; N] {
+    /// Same as the slice implementation.
+    #[inline]
+    fn support(&self, dir: &Vec3) -> (Vec3, usize) {
+        self.as_slice().support(dir)
+    }
+
+    #[inline]
+    fn vertex(&self, index: usize) -> Option<Vec3> {
+        self.get(index).copied()
+    }
+}
+
+/// Warm-start state for [`distance_warm`]: the final simplex of the previous query as
+/// vertex index pairs plus its barycentric weights and search direction.
+///
+/// Plain data, `Copy`; `Default` is a cold start.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WarmStart {
+    /// Number of valid entries in `a`, `b`, `lambda` (0 = cold start, at most 4).
+    pub len: usize,
+    /// Vertex indices in the first polytope.
+    pub a: [usize; 4],
+    /// Vertex indices in the second polytope.
+    pub b: [usize; 4],
+    /// Barycentric weights of the previous witness points: `p1 = Σ λᵢ a[ia[i]]`.
+    pub lambda: [f64; 4],
+    /// Last closest point `ν = p1 − p2` of the Minkowski difference, used as the starting
+    /// direction when the support maps cannot return vertices by index.
+    pub dir: [f64; 3],
+}
+
+/// Distance between `conv(a)` and `conv(b)` (cold start).
+pub fn distance<A: SupportMap + ?Sized, B: SupportMap + ?Sized>(
+    a: &A,
+    b: &B,
+    cfg: &GjkConfig,
+) -> Proximity {
+    let mut warm = WarmStart::default();
+    distance_warm(a, b, cfg, &mut warm)
+}
+
+/// Distance between `conv(a)` and `conv(b)`, starting from `warm`'s simplex and updating it.
+///
+/// Across control samples the closest features rarely change, so the previous simplex
+/// usually already satisfies the optimality test and the query costs one support
+/// evaluation. Stale or out-of-range indices are dropped (cold start), so any `WarmStart`
+/// value is safe.
+pub fn distance_warm<A: SupportMap + ?Sized, B: SupportMap + ?Sized>(
+    a: &A,
+    b: &B,
+    cfg: &GjkConfig,
+    warm: &mut WarmStart,
+) -> Proximity {
+    let mut simplex = Simplex::empty();
+    for i in 0..warm.len.min(4) {
+        if let (Some(pa), Some(pb)) = (a.vertex(warm.a[i]), b.vertex(warm.b[i])) {
+            simplex.push_unique(Vertex::new(pa, pb, warm.a[i], warm.b[i]));
+        }
+    }
+    if simplex.len == 0 {
+        let d = Vec3::new(warm.dir[0], warm.dir[1], warm.dir[2]);
+        // Any direction works for a cold start; x is as good as any and deterministic.
+        let dir = if d.norm_squared() > 0.0 && d.iter().all(|c| c.is_finite()) {
+            -d
+        } else {
+            Vec3::x()
+        };
+        simplex.push_unique(support_k(a, b, &dir));
+    }
+    let result = gjk(a, b, cfg, simplex);
+    *warm = result.1.warm_state();
+    result.0
+}
+
+/// Distance between two vertex lists with [`GjkConfig::default`].
+pub fn polytope_distance(a: &[Vec3], b: &[Vec3]) -> Proximity {
+    distance(a, b, &GjkConfig::default())
+}
+
+/// A point of the Minkowski difference with the two polytope points it came from.
+#[derive(Clone, Copy, Debug)]
+struct Vertex {
+    w: Vec3,
+    a: Vec3,
+    b: Vec3,
+    ia: usize,
+    ib: usize,
+}
+
+impl Vertex {
+    #[inline]
+    fn new(a: Vec3, b: Vec3, ia: usize, ib: usize) -> Self {
+        Self {
+            w: a - b,
+            a,
+            b,
+            ia,
+            ib,
+        }
+    }
+}
+
+#[inline]
+fn support_k<A: SupportMap + ?Sized, B: SupportMap + ?Sized>(a: &A, b: &B, dir: &Vec3) -> Vertex {
+    let (pa, ia) = a.support(dir);
+    let (pb, ib) = b.support(&-dir);
+    Vertex::new(pa, pb, ia, ib)
+}
+
+/// Simplex with barycentric weights of its closest point; `len ≤ 4`.
+#[derive(Clone, Copy, Debug)]
+struct Simplex {
+    v: [Vertex; 4],
+    lambda: [f64; 4],
+    len: usize,
+}
+
+impl Simplex {
+    fn empty() -> Self {
+        let z = Vertex::new(Vec3::zeros(), Vec3::zeros(), 0, 0);
+        Self {
+            v: [z; 4],
+            lambda: [0.0; 4],
+            len: 0,
+        }
+    }
+
+    /// Append unless the same Minkowski point is already present (a repeat adds nothing and
+    /// would make the simplex exactly degenerate).
+    fn push_unique(&mut self, x: Vertex) -> bool {
+        if self.len >= 4 || self.v[..self.len].iter().any(|v| v.w == x.w) {
+            return false;
+        }
+        self.v[self.len] = x;
+        self.lambda[self.len] = 0.0;
+        self.len += 1;
+        true
+    }
+
+    /// Replace by the subset and weights chosen by the sub-algorithm.
+    fn reduce_to(&mut self, r: &Reduced) {
+        let old = self.v;
+        for i in 0..r.len {
+            self.v[i] = old[r.idx[i]];
+            self.lambda[i] = r.lam[i];
+        }
+        self.len = r.len;
+    }
+
+    fn witnesses(&self) -> (Vec3, Vec3) {
+        let mut p1 = Vec3::zeros();
+        let mut p2 = Vec3::zeros();
+        for i in 0..self.len {
+            p1 += self.v[i].a * self.lambda[i];
+            p2 += self.v[i].b * self.lambda[i];
+        }
+        (p1, p2)
+    }
+
+    fn warm_state(&self) -> WarmStart {
+        let mut w = WarmStart {
+            len: self.len,
+            ..WarmStart::default()
+        };
+        let mut nu = Vec3::zeros();
+        for i in 0..self.len {
+            w.a[i] = self.v[i].ia;
+            w.b[i] = self.v[i].ib;
+            w.lambda[i] = self.lambda[i];
+            nu += self.v[i].w * self.lambda[i];
+        }
+        w.dir = [nu.x, nu.y, nu.z];
+        w
+    }
+
+    fn points(&self) -> [Vec3; 4] {
+        [self.v[0].w, self.v[1].w, self.v[2].w, self.v[3].w]
+    }
+}
+
+/// The GJK iteration proper, from a non-empty initial simplex.
+fn gjk<A: SupportMap + ?Sized, B: SupportMap + ?Sized>(
+    a: &A,
+    b: &B,
+    cfg: &GjkConfig,
+    mut simplex: Simplex,
+) -> (Proximity, Simplex) {
+    let r = closest_of(&simplex.points(), simplex.len);
+    simplex.reduce_to(&r);
+    let mut nu = r.v;
+    let mut nu_sq = nu.norm_squared();
+    let abs_sq = cfg.abs_tol * cfg.abs_tol;
+
+    let mut status = GjkStatus::MaxIterations;
+    let mut intersecting = false;
+    let mut iterations = 0;
+    loop {
+        if !nu_sq.is_finite() {
+            status = GjkStatus::Degenerate;
+            break;
+        }
+        if nu_sq <= abs_sq {
+            intersecting = true;
+            status = GjkStatus::Converged;
+            break;
+        }
+        if iterations >= cfg.max_iterations {
+            break;
+        }
+        iterations += 1;
+        let w = support_k(a, b, &-nu);
+        let gap = nu_sq - nu.dot(&w.w);
+        if gap <= (cfg.rel_tol * nu_sq).max(cfg.abs_tol * nu_sq.sqrt()) {
+            status = GjkStatus::Converged;
+            break;
+        }
+        let mut candidate = simplex;
+        if !candidate.push_unique(w) {
+            // s_K(−ν) is already in W, so no subset can get closer: rounding floor.
+            status = GjkStatus::Degenerate;
+            break;
+        }
+        let r = closest_of(&candidate.points(), candidate.len);
+        let r_sq = r.v.norm_squared();
+        // |ν| strictly decreases in exact arithmetic; if it does not, keep the best so far.
+        if r_sq.is_nan() || r_sq >= nu_sq {
+            status = GjkStatus::Degenerate;
+            break;
+        }
+        candidate.reduce_to(&r);
+        simplex = candidate;
+        nu = r.v;
+        nu_sq = r_sq;
+    }
+
+    let (p1, p2) = simplex.witnesses();
+    let distance = if intersecting { 0.0 } else { nu_sq.sqrt() };
+    (
+        Proximity {
+            distance,
+            p1,
+            p2,
+            intersecting,
+            iterations,
+            status,
+        },
+        simplex,
+    )
+}
+
+/// Output of the sub-algorithm: indices into the input points of the minimal subset, their
+/// weights, and the closest point `v = Σ lam[i] w[idx[i]]`.
+#[derive(Clone, Copy, Debug)]
+struct Reduced {
+    idx: [usize; 4],
+    lam: [f64; 4],
+    len: usize,
+    v: Vec3,
+}
+
+impl Reduced {
+    fn point(w: &[Vec3; 4], i: usize) -> Self {
+        Self {
+            idx: [i, 0, 0, 0],
+            lam: [1.0, 0.0, 0.0, 0.0],
+            len: 1,
+            v: w[i],
+        }
+    }
+
+    /// Keep whichever of `self` and `other` is closer to the origin (first on ties, for
+    /// determinism).
+    fn closer(self, other: Self) -> Self {
+        if other.v.norm_squared() < self.v.norm_squared() {
+            other
+        } else {
+            self
+        }
+    }
+}
+
+/// Closest point to the origin of the simplex `w[..len]`.
+fn closest_of(w: &[Vec3; 4], len: usize) -> Reduced {
+    match len {
+        0 | 1 => Reduced::point(w, 0),
+        2 => s1d(w, 0, 1),
+        3 => s2d(w, 0, 1, 2),
+        _ => s3d(w),
+    }
+}
+
+/// Relative size below which a triangle (twice its area over the squared longest edge) or a
+/// tetrahedron (six times its volume over the cubed longest edge) is treated as flat.
+///
+/// Below it the projection onto the affine hull is ill-conditioned; falling back to the
+/// faces loses at most this fraction of the simplex size in distance (≈1e-13 m here), while
+/// above it the signed volumes still carry several correct digits.
+const FLAT_REL: f64 = 1e-13;
+
+/// Segment `w[i] w[j]`.
+fn s1d(w: &[Vec3; 4], i: usize, j: usize) -> Reduced {
+    let t = w[j] - w[i];
+    let tt = t.norm_squared();
+    if tt <= 0.0 {
+        return Reduced::point(w, i);
+    }
+    // Barycentric weight of w[j] of the origin's projection onto the line.
+    let mu = -w[i].dot(&t) / tt;
+    if mu <= 0.0 {
+        Reduced::point(w, i)
+    } else if mu >= 1.0 {
+        Reduced::point(w, j)
+    } else {
+        Reduced {
+            idx: [i, j, 0, 0],
+            lam: [1.0 - mu, mu, 0.0, 0.0],
+            len: 2,
+            v: w[i] + t * mu,
+        }
+    }
+}
+
+/// Triangle `w[i] w[j] w[k]`.
+fn s2d(w: &[Vec3; 4], i: usize, j: usize, k: usize) -> Reduced {
+    let e1 = w[j] - w[i];
+    let e2 = w[k] - w[i];
+    let e3 = w[k] - w[j];
+    let n = e1.cross(&e2);
+    let nn = n.norm_squared();
+    let l2 = e1
+        .norm_squared()
+        .max(e2.norm_squared())
+        .max(e3.norm_squared());
+    let edges = |mask: [bool; 3]| {
+        // mask[m]: test the edge opposite vertex m.
+        let mut best: Option<Reduced> = None;
+        let opp = [(j, k), (k, i), (i, j)];
+        for (m, &(p, q)) in opp.iter().enumerate() {
+            if mask[m] {
+                let r = s1d(w, p, q);
+                best = Some(match best {
+                    Some(b) => b.closer(r),
+                    None => r,
+                });
+            }
+        }
+        best.unwrap_or_else(|| Reduced::point(w, i))
+    };
+    if nn.is_nan() || nn <= FLAT_REL * FLAT_REL * l2 * l2 {
+        return edges([true; 3]);
+    }
+    // Origin projected onto the plane of the triangle.
+    let p = n * (w[i].dot(&n) / nn);
+    // Best-conditioned coordinate plane: drop the axis where |n| is largest. The (u, v)
+    // order keeps the 2-D cross product equal to that component of n, sign included.
+    let (u, v, ax) = if n.x.abs() >= n.y.abs() && n.x.abs() >= n.z.abs() {
+        (1, 2, 0)
+    } else if n.y.abs() >= n.z.abs() {
+        (2, 0, 1)
+    } else {
+        (0, 1, 2)
+    };
+    let mu = n[ax];
+    let cross2 = |a: &Vec3, b: &Vec3| a[u] * b[v] - a[v] * b[u];
+    let (a, b, c) = (w[i] - p, w[j] - p, w[k] - p);
+    let ca = cross2(&b, &c);
+    let cb = cross2(&c, &a);
+    let cc = cross2(&a, &b);
+    let same = |x: f64| if mu > 0.0 { x > 0.0 } else { x < 0.0 };
+    let inside = [same(ca), same(cb), same(cc)];
+    if inside.iter().all(|&x| x) {
+        let sum = ca + cb + cc;
+        let lam = [ca / sum, cb / sum, cc / sum];
+        Reduced {
+            idx: [i, j, k, 0],
+            lam: [lam[0], lam[1], lam[2], 0.0],
+            len: 3,
+            v: w[i] * lam[0] + w[j] * lam[1] + w[k] * lam[2],
+        }
+    } else {
+        edges([!inside[0], !inside[1], !inside[2]])
+    }
+}
+
+/// Tetrahedron `w[0..4]`.
+fn s3d(w: &[Vec3; 4]) -> Reduced {
+    let (w0, w1, w2, w3) = (w[0], w[1], w[2], w[3]);
+    let e1 = w1 - w0;
+    let e2 = w2 - w0;
+    let e3 = w3 - w0;
+    let mu = e1.dot(&e2.cross(&e3));
+    // Volumes with the origin substituted for one vertex; they sum to mu.
+    let c = [
+        w1.dot(&w2.cross(&w3)),
+        -w0.dot(&e2.cross(&e3)),
+        e1.dot(&(-w0).cross(&e3)),
+        e1.dot(&e2.cross(&-w0)),
+    ];
+    let l2 = e1
+        .norm_squared()
+        .max(e2.norm_squared())
+        .max(e3.norm_squared())
+        .max((w2 - w1).norm_squared())
+        .max((w3 - w1).norm_squared())
+        .max((w3 - w2).norm_squared());
+    let flat = mu.is_nan() || mu.abs() <= FLAT_REL * l2 * l2.sqrt();
+    let same = |x: f64| if mu > 0.0 { x > 0.0 } else { x < 0.0 };
+    let inside = [same(c[0]), same(c[1]), same(c[2]), same(c[3])];
+    if !flat && inside.iter().all(|&x| x) {
+        let sum = c[0] + c[1] + c[2] + c[3];
+        let lam = [c[0] / sum, c[1] / sum, c[2] / sum, c[3] / sum];
+        return Reduced {
+            idx: [0, 1, 2, 3],
+            lam,
+            len: 4,
+            v: w0 * lam[0] + w1 * lam[1] + w2 * lam[2] + w3 * lam[3],
+        };
+    }
+    // Faces opposite each vertex, same orientation-independent treatment as s2d.
+    let faces = [(1, 2, 3), (0, 2, 3), (0, 1, 3), (0, 1, 2)];
+    let mut best: Option<Reduced> = None;
+    for (m, &(p, q, r)) in faces.iter().enumerate() {
+        if flat || !inside[m] {
+            let f = s2d(w, p, q, r);
+            best = Some(match best {
+                Some(b) => b.closer(f),
+                None => f,
+            });
+        }
+    }
+    best.unwrap_or_else(|| Reduced::point(w, 0))
+}
