@@ -208,7 +208,7 @@ pub fn distance_warm<A: SupportMap + ?Sized, B: SupportMap + ?Sized>(
         simplex.push_unique(support_k(a, b, &dir));
     }
     let result = gjk(a, b, cfg, simplex);
-    *warm = result.1.to_warm();
+    *warm = result.1.warm_state();
     result.0
 }
 
@@ -297,7 +297,7 @@ impl Simplex {
         (p1, p2)
     }
 
-    fn to_warm(&self) -> WarmStart {
+    fn warm_state(&self) -> WarmStart {
         let mut w = WarmStart {
             len: self.len,
             ..WarmStart::default()
@@ -363,8 +363,7 @@ fn gjk<A: SupportMap + ?Sized, B: SupportMap + ?Sized>(
         let r = closest_of(&candidate.points(), candidate.len);
         let r_sq = r.v.norm_squared();
         // |ν| strictly decreases in exact arithmetic; if it does not, keep the best so far.
-        // (`!(a < b)` also catches NaN.)
-        if !(r_sq < nu_sq) {
+        if r_sq.is_nan() || r_sq >= nu_sq {
             status = GjkStatus::Degenerate;
             break;
         }
@@ -487,7 +486,7 @@ fn s2d(w: &[Vec3; 4], i: usize, j: usize, k: usize) -> Reduced {
         }
         best.unwrap_or_else(|| Reduced::point(w, i))
     };
-    if !(nn > FLAT_REL * FLAT_REL * l2 * l2) {
+    if nn.is_nan() || nn <= FLAT_REL * FLAT_REL * l2 * l2 {
         return edges([true; 3]);
     }
     // Origin projected onto the plane of the triangle.
@@ -544,7 +543,7 @@ fn s3d(w: &[Vec3; 4]) -> Reduced {
         .max((w2 - w1).norm_squared())
         .max((w3 - w1).norm_squared())
         .max((w3 - w2).norm_squared());
-    let flat = !(mu.abs() > FLAT_REL * l2 * l2.sqrt());
+    let flat = mu.is_nan() || mu.abs() <= FLAT_REL * l2 * l2.sqrt();
     let same = |x: f64| if mu > 0.0 { x > 0.0 } else { x < 0.0 };
     let inside = [same(c[0]), same(c[1]), same(c[2]), same(c[3])];
     if !flat && inside.iter().all(|&x| x) {
