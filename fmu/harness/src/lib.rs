@@ -5,7 +5,15 @@
 /// A collision guard the simulation can put in the loop: the FMU or the Rust API.
 pub trait GuardBackend {
     /// One sample: joint angles and velocities of both arms in, torque corrections out.
-    fn step(&mut self, t: f64, dt: f64, q1: &[f64; 6], dq1: &[f64; 6], q2: &[f64; 6], dq2: &[f64; 6]) -> Result<GuardSample, String>;
+    fn step(
+        &mut self,
+        t: f64,
+        dt: f64,
+        q1: &[f64; 6],
+        dq1: &[f64; 6],
+        q2: &[f64; 6],
+        dq2: &[f64; 6],
+    ) -> Result<GuardSample, String>;
 }
 
 /// What the simulation reads back from the guard each sample.

@@ -1,0 +1,54 @@
+//! Many guard instances on many threads give bitwise the outputs of one instance alone: the
+//! guard has no global state, and `Model` is shared read-only.
+
+mod common;
+
+use common::{scenario_a, Rng, DEG};
+use dual_arm_guard::guard::{self, Data, GuardConfig, Model, Output};
+use std::sync::Arc;
+
+fn run(model: &Model, seed: u64) -> Vec<Output> {
+    let mut data = Data::new(model);
+    let mut rng = Rng(seed);
+    (0..3000)
+        .map(|k| {
+            let (mut q1, mut q2) = scenario_a(k as f64 * 0.05 * DEG);
+            q1[1] += rng.range(-0.05, 0.05);
+            q2[0] += rng.range(-0.05, 0.05);
+            let dq1 = [0.26, rng.range(-0.2, 0.2), 0.0, 0.0, 0.0, 0.0];
+            guard::step(model, &mut data, 1e-3, &q1, &dq1, &q2, &[0.0; 6]).unwrap()
+        })
+        .collect()
+}
+
+fn bits(outs: &[Output]) -> Vec<u64> {
+    outs.iter()
+        .flat_map(|o| {
+            o.dtau1
+                .iter()
+                .chain(&o.dtau2)
+                .chain([&o.distance, &o.repulsion.force, &o.repulsion.ddf])
+                .map(|v| v.to_bits())
+                .collect::<Vec<_>>()
+        })
+        .collect()
+}
+
+#[test]
+fn threads_share_a_model_and_match_a_lone_instance() {
+    let model = Arc::new(Model::new(GuardConfig::default()).unwrap());
+    let alone: Vec<Vec<u64>> = (0..8).map(|s| bits(&run(&model, s))).collect();
+    let handles: Vec<_> = (0..8u64)
+        .map(|s| {
+            let m = Arc::clone(&model);
+            std::thread::spawn(move || bits(&run(&m, s)))
+        })
+        .collect();
+    for (s, h) in handles.into_iter().enumerate() {
+        assert_eq!(
+            h.join().unwrap(),
+            alone[s],
+            "thread {s} differs from the lone run"
+        );
+    }
+}
