@@ -1,8 +1,8 @@
 //! GJK distance against the reference polytope pairs and brute-force degenerate cases.
 
 use dual_arm_guard::geometry::gjk::{
-    distance, distance_warm, polytope_distance, GjkConfig, GjkStatus, Proximity, SupportMap,
-    WarmStart,
+    distance, distance_warm, penetration, polytope_distance, GjkConfig, GjkStatus, Penetration,
+    Proximity, SupportMap, WarmStart,
 };
 use dual_arm_guard::geometry::segment;
 use dual_arm_guard::Vec3;
@@ -532,4 +532,198 @@ fn timing() {
         let us = start.elapsed().as_secs_f64() * 1e6 / (reps * set.len()) as f64;
         println!("gjk {class:>8}: {us:.3} us/query (checksum {acc:.3})");
     }
+}
+
+/// Support value `h_K(u)` of the Minkowski difference `A − B`, by brute force.
+fn h_k(a: &[Vec3], b: &[Vec3], u: &Vec3) -> f64 {
+    let ha = a.iter().map(|p| p.dot(u)).fold(f64::NEG_INFINITY, f64::max);
+    let hb = b
+        .iter()
+        .map(|p| -p.dot(u))
+        .fold(f64::NEG_INFINITY, f64::max);
+    ha + hb
+}
+
+/// Properties every penetration result must have, checked independently of EPA: the depth
+/// is the support value of `A − B` along the normal (so moving `b` by it touches), no sampled
+/// direction separates with a shorter move, witnesses lie in the hulls and realise the move.
+fn check_penetration(a: &[Vec3], b: &[Vec3], pen: &Penetration, rng: &mut Rng, what: &str) {
+    assert!((pen.normal.norm() - 1.0).abs() < 1e-12, "{what}");
+    let along = h_k(a, b, &pen.normal);
+    assert!(
+        (pen.depth - along).abs() <= TOL,
+        "{what}: depth {:e} vs h_K(n) {along:e}",
+        pen.depth
+    );
+    for _ in 0..2000 {
+        let u = rng.unit();
+        assert!(
+            pen.depth <= h_k(a, b, &u) + TOL,
+            "{what}: direction {u:?} is shorter"
+        );
+    }
+    assert!(
+        (pen.p1 - pen.p2 - pen.normal * pen.depth).norm() <= TOL,
+        "{what}: witnesses {pen:?} diff {:?}",
+        pen.p1 - pen.p2 - pen.normal * pen.depth
+    );
+    let dirs = directions(rng, &[pen.normal]);
+    assert!(
+        inside_hull_support_test(a, &pen.p1, &dirs, TOL),
+        "{what}: p1"
+    );
+    assert!(
+        inside_hull_support_test(b, &pen.p2, &dirs, TOL),
+        "{what}: p2"
+    );
+    // Moving b just past the depth separates it, just short of it does not.
+    let moved = |s: f64| -> Vec<Vec3> { b.iter().map(|p| p + pen.normal * s).collect() };
+    let past = polytope_distance(a, &moved(pen.depth + 1e-6));
+    assert!(
+        !past.intersecting && past.distance <= 1e-6 + TOL,
+        "{what}: {past:?}"
+    );
+    if pen.depth > 1e-6 {
+        assert!(
+            polytope_distance(a, &moved(pen.depth - 1e-6)).intersecting,
+            "{what}"
+        );
+    }
+}
+
+#[test]
+fn epa_overlapping_aligned_boxes_match_closed_form() {
+    let mut rng = Rng(16);
+    let cfg = GjkConfig::default();
+    let mut max_err = 0.0f64;
+    let mut n = 0;
+    while n < 1000 {
+        let rot = rng.rotation();
+        let shift = rng.vec(1.0);
+        let h1 = Vec3::new(
+            rng.uniform(0.02, 0.2),
+            rng.uniform(0.02, 0.2),
+            rng.uniform(0.02, 0.2),
+        );
+        let h2 = Vec3::new(
+            rng.uniform(0.02, 0.2),
+            rng.uniform(0.02, 0.2),
+            rng.uniform(0.02, 0.2),
+        );
+        let c2 = rng.vec(0.3);
+        let overlap = Vec3::from_fn(|i, _| h1[i] + h2[i] - c2[i].abs());
+        let mut sorted = [overlap.x, overlap.y, overlap.z];
+        sorted.sort_by(f64::total_cmp);
+        // Overlapping on every axis, with a unique shallowest axis so the normal is defined.
+        if sorted[0] <= 1e-4 || sorted[1] - sorted[0] < 1e-4 {
+            continue;
+        }
+        n += 1;
+        let axis = overlap.iamin();
+        let mut local_normal = Vec3::zeros();
+        local_normal[axis] = if c2[axis] >= 0.0 { 1.0 } else { -1.0 };
+        let a = boxed(-h1, h1, &rot, &shift);
+        let b = boxed(c2 - h2, c2 + h2, &rot, &shift);
+        let pen = penetration(a.as_slice(), b.as_slice(), &cfg).expect("overlapping boxes");
+        let err = (pen.depth - sorted[0]).abs();
+        max_err = max_err.max(err);
+        assert!(err <= TOL, "depth {:e} expected {:e}", pen.depth, sorted[0]);
+        assert!(
+            pen.normal.dot(&(rot * local_normal)) >= 1.0 - 1e-9,
+            "normal"
+        );
+        check_penetration(&a, &b, &pen, &mut rng, "boxes");
+    }
+    println!("EPA aligned boxes: max |depth - ref| = {max_err:.3e} over {n} pairs");
+}
+
+#[test]
+fn epa_reference_pairs() {
+    let pairs = load_pairs();
+    let cfg = GjkConfig::default();
+    let mut rng = Rng(17);
+    let (mut max_depth, mut touching_max) = (0.0f64, 0.0f64);
+    for p in &pairs {
+        let pen = penetration(p.a.as_slice(), p.b.as_slice(), &cfg);
+        match p.kind.as_deref() {
+            None => assert!(pen.is_none(), "{}: separated pair", p.class),
+            Some(kind) => {
+                let pen = pen.expect("intersecting or touching pair");
+                check_penetration(&p.a, &p.b, &pen, &mut rng, kind);
+                if kind == "touching" {
+                    touching_max = touching_max.max(pen.depth);
+                } else {
+                    max_depth = max_depth.max(pen.depth);
+                }
+            }
+        }
+    }
+    assert!(touching_max <= TOL, "touching depth {touching_max:e}");
+
+    // Separated pairs pushed into each other along their closest-point direction: EPA on
+    // hulls of up to 256 + 256 vertices.
+    for class in ["box8", "hull16", "hull64", "hull256"] {
+        let mut failed = 0;
+        let mut n = 0;
+        let start = std::time::Instant::now();
+        for p in pairs.iter().filter(|p| p.class == class) {
+            let r = polytope_distance(&p.a, &p.b);
+            let u = (r.p2 - r.p1) / r.distance;
+            let push = r.distance + rng.uniform(0.002, 0.05);
+            let b: Vec<Vec3> = p.b.iter().map(|v| v - u * push).collect();
+            // Past a sharp vertex the push can slide b by a, leaving them apart.
+            if !polytope_distance(&p.a, &b).intersecting {
+                assert!(penetration(p.a.as_slice(), b.as_slice(), &cfg).is_none());
+                continue;
+            }
+            n += 1;
+            match penetration(p.a.as_slice(), b.as_slice(), &cfg) {
+                Some(pen) => check_penetration(&p.a, &b, &pen, &mut rng, class),
+                None => failed += 1,
+            }
+        }
+        let us = start.elapsed().as_secs_f64() * 1e6 / n as f64;
+        println!(
+            "EPA pushed-together {class:>8}: {failed} of {n} failed ({us:.0} us/pair incl. checks)"
+        );
+        assert_eq!(failed, 0, "{class}");
+    }
+    println!("EPA reference pairs: max depth intersecting {max_depth:.4} m, touching {touching_max:.3e} m");
+}
+
+#[test]
+fn epa_flat_minkowski_difference_has_zero_depth() {
+    let mut rng = Rng(18);
+    for _ in 0..500 {
+        // Crossing segments: A − B is a parallelogram through the origin.
+        let s = segment_pair(&mut rng, 3);
+        let pen = penetration(&s[..2], &s[2..], &GjkConfig::default()).expect("crossing");
+        assert!(pen.depth <= TOL, "{pen:?}");
+        assert!((pen.normal.norm() - 1.0).abs() < 1e-12);
+        assert!((pen.p1 - pen.p2).norm() <= TOL);
+    }
+}
+
+#[test]
+fn epa_timing() {
+    let pairs = load_pairs();
+    let cfg = GjkConfig::default();
+    let set: Vec<&Pair> = pairs
+        .iter()
+        .filter(|p| p.kind.as_deref() == Some("intersecting"))
+        .collect();
+    let reps = if cfg!(debug_assertions) { 1 } else { 50 };
+    let start = std::time::Instant::now();
+    let mut acc = 0.0;
+    for _ in 0..reps {
+        for p in &set {
+            if let Some(pen) =
+                penetration(std::hint::black_box(p.a.as_slice()), p.b.as_slice(), &cfg)
+            {
+                acc += pen.depth;
+            }
+        }
+    }
+    let us = start.elapsed().as_secs_f64() * 1e6 / (reps * set.len()) as f64;
+    println!("epa intersecting box8 pairs: {us:.3} us/query incl. GJK (checksum {acc:.3})");
 }
