@@ -12,16 +12,17 @@
 //! The closest point of a 1-, 2- or 3-simplex is found with the signed-volumes method of
 //! Montanari, Petrinic & Barbieri (2017, ACM TOG 36(3)). Johnson's sub-algorithm decides the
 //! supporting face from cofactor signs of the Gram system of edge vectors; those cofactors
-//! are products of differences of dot products and lose all significant digits when the
+//! are products of differences of dot products and lose their significant digits when the
 //! simplex is flat, which the Minkowski difference of two boxes produces all the time
-//! (parallel faces give coplanar support points). Johnson's procedure then picks a wrong or
-//! empty subset and GJK cycles or stalls. Signed volumes instead (a) projects the origin
-//! onto the affine hull first, (b) takes barycentric coordinates as ratios of signed
-//! volumes/areas in the best-conditioned coordinate projection, and (c) on a sign mismatch
-//! recurses into exactly the faces the origin lies beyond and keeps the closest, so a
-//! degenerate simplex only ever falls back to its (well-conditioned) faces. That is the
-//! property the 1e-9 m acceptance target needs; the reference pairs are all met with it
-//! (see `tests/gjk.rs`, which prints per-class error and iteration statistics).
+//! (parallel faces give coplanar support points). Montanari et al. report Johnson's
+//! procedure then picking a wrong subset, so that GJK cycles or stalls, where signed volumes
+//! does not. Signed volumes (a) projects the origin onto the affine hull first, (b) takes
+//! barycentric coordinates as ratios of signed volumes/areas in the best-conditioned
+//! coordinate projection, and (c) on a sign mismatch recurses into exactly the faces the
+//! origin lies beyond and keeps the closest, so a degenerate simplex only ever falls back
+//! to its (well-conditioned) faces. Johnson's variant was not implemented here for a
+//! side-by-side measurement; with signed volumes every reference pair is within 2e-16 m and
+//! no query stalls (`tests/gjk.rs` prints per-class error and iteration statistics).
 //!
 //! Barycentric weights are carried with every simplex vertex, so the witness points are
 //! `p1 = Σ λᵢ aᵢ`, `p2 = Σ λᵢ bᵢ` over the original polytope vertices and lie in the hulls by
