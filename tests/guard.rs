@@ -428,3 +428,49 @@ fn joints_beyond_limits_warn_and_still_compute() {
     assert_eq!((out.limit_mask1, out.limit_mask2), (1 << 4, 0));
     assert!(out.distance.is_finite() && out.distance > 0.0);
 }
+
+#[test]
+fn contact_reports_depth_and_a_separating_direction() {
+    let m = model(DistanceMode::Hierarchical);
+    let mut data = Data::new(&m);
+    let mut deepest = 0.0f64;
+    for k in 590..=700 {
+        let (q1, q2) = scenario_a(k as f64 * 0.1 * DEG);
+        let out = guard::step(
+            &m,
+            &mut data,
+            1e-3,
+            &q1,
+            &[0.26, 0.0, 0.0, 0.0, 0.0, 0.0],
+            &q2,
+            &[0.0; 6],
+        )
+        .unwrap();
+        if !out.collision {
+            continue;
+        }
+        let n = Vec3::from(out.normal);
+        assert!((n.norm() - 1.0).abs() < 1e-12 && out.penetration_depth >= 0.0);
+        deepest = deepest.max(out.penetration_depth);
+        // Moving arm 2's body by the depth along the normal separates the pair.
+        let i = m.bodies().iter().position(|b| b.link == out.link1).unwrap();
+        let j = m.bodies().iter().position(|b| b.link == out.link2).unwrap();
+        let a = data.world_vertices(&m, 0, i).to_vec();
+        let shift = n * (out.penetration_depth + 1e-6);
+        let b: Vec<Vec3> = data
+            .world_vertices(&m, 1, j)
+            .iter()
+            .map(|v| v + shift)
+            .collect();
+        let r = gjk::distance(&a[..], &b[..], m.gjk_config());
+        assert!(
+            !r.intersecting && r.distance > 0.0,
+            "depth {} does not separate",
+            out.penetration_depth
+        );
+        // The corrections push the arms apart: arm 1's link moves against n, arm 2's along it.
+        assert!(out.dtau1.iter().any(|t| *t != 0.0) && out.dtau2.iter().any(|t| *t != 0.0));
+    }
+    println!("deepest penetration along the sweep: {deepest:.4} m");
+    assert!(deepest > 0.01);
+}

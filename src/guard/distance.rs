@@ -37,11 +37,15 @@ pub struct Separation {
     pub link1: u8,
     /// Link number of arm 2's body.
     pub link2: u8,
-    /// Whether the closest bodies touch or overlap. The distance is then 0 and `normal` is the
-    /// documented stand-in for the separating direction: the shortest vector between the two
-    /// bodies' principal axes, or failing that between their vertex centroids, or between the
-    /// bases.
+    /// Whether the closest bodies touch or overlap. The distance is then 0, `normal` is the
+    /// direction of least penetration (EPA) from arm 1's body into arm 2's, and `p1`, `p2` are
+    /// the deepest points. Where EPA cannot tell (a flat contact, or no convergence) `normal`
+    /// falls back to the shortest vector between the two bodies' principal axes, or between
+    /// their vertex centroids, or between the bases — never zero.
     pub collision: bool,
+    /// Penetration depth (m): how far arm 2's body must move along `normal` to separate;
+    /// 0 when separated or touching.
+    pub depth: f64,
     /// GJK calls made.
     pub gjk_calls: u32,
     /// The most GJK iterations any call needed.
@@ -152,17 +156,39 @@ impl Candidate {
 
     fn finish(self, model: &Model, data: &Data, n: usize) -> Separation {
         let (i, j) = (self.pair / n, self.pair % n);
-        let gap = self.p2 - self.p1;
+        let (mut p1, mut p2, mut depth) = (self.p1, self.p2, 0.0);
         let normal = if !self.collision && self.distance > 0.0 {
-            gap / self.distance
+            (self.p2 - self.p1) / self.distance
         } else {
-            contact_direction(model, data, i, j)
+            let fallback = contact_direction(model, data, i, j);
+            match gjk::penetration(
+                &data.vertices[0][i][..],
+                &data.vertices[1][j][..],
+                model.gjk_config(),
+            ) {
+                Some(pen) if pen.depth > 0.0 && pen.normal.iter().all(|c| c.is_finite()) => {
+                    (p1, p2, depth) = (pen.p1, pen.p2, pen.depth);
+                    pen.normal
+                }
+                // A flat contact's normal has no preferred sign: orient it towards arm 2.
+                Some(pen)
+                    if pen.normal.iter().all(|c| c.is_finite()) && pen.normal.norm() > 0.5 =>
+                {
+                    if pen.normal.dot(&fallback) < 0.0 {
+                        -pen.normal
+                    } else {
+                        pen.normal
+                    }
+                }
+                _ => fallback,
+            }
         };
         let bodies = model.bodies();
         Separation {
             distance: self.distance,
-            p1: self.p1,
-            p2: self.p2,
+            p1,
+            p2,
+            depth,
             normal,
             body1: i,
             body2: j,

@@ -83,6 +83,8 @@ pub struct Output {
     pub repulsion: Repulsion,
     /// Whether the arms touch or overlap.
     pub collision: bool,
+    /// Penetration depth when they overlap (m, EPA); 0 otherwise.
+    pub penetration_depth: f64,
     /// Whether any joint angle is beyond its limit (the step still computes).
     pub limit_warning: bool,
     /// Joints beyond their limits, arm 1 (bit `i` for joint `i + 1`).
@@ -171,6 +173,7 @@ pub fn step(
         link2: sep.link2,
         repulsion: rep,
         collision: sep.collision,
+        penetration_depth: sep.depth,
         limit_warning: (m1 | m2) != 0,
         limit_mask1: m1,
         limit_mask2: m2,
