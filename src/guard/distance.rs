@@ -65,8 +65,19 @@ pub fn distance(
     separation(model, data, mode)
 }
 
-/// The minimum distance for the frames already in `data.frames`.
+/// The minimum distance for the frames already in `data.frames`: [`coarse_stage`] then
+/// [`fine_stage`].
 pub fn separation(model: &Model, data: &mut Data, mode: DistanceMode) -> Separation {
+    coarse_stage(model, data, mode);
+    fine_stage(model, data, mode)
+}
+
+/// Stage 1 for the frames in `data.frames`: world-frame coarse models and, in
+/// [`DistanceMode::Hierarchical`], every pair's lower bound sorted into the search order.
+///
+/// Public so benchmarks can time the paper's "coarse link search" on its own; [`fine_stage`]
+/// must follow before anything reads the world-frame vertices.
+pub fn coarse_stage(model: &Model, data: &mut Data, mode: DistanceMode) {
     let bodies = model.bodies();
     let n = bodies.len();
     for arm in 0..2 {
@@ -78,7 +89,22 @@ pub fn separation(model: &Model, data: &mut Data, mode: DistanceMode) -> Separat
         }
         data.fresh[arm].fill(false);
     }
+    if mode == DistanceMode::Hierarchical {
+        for k in 0..n * n {
+            let (i, j) = (k / n, k % n);
+            let b = coarse_bound(&data.coarse[0][i], &data.coarse[1][j]).bound;
+            data.order[k] = (b - PRUNE_MARGIN, k as u32);
+        }
+        // Unstable sort never allocates; the index breaks ties, so the order is total.
+        data.order
+            .sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    }
+}
 
+/// Stage 2 after [`coarse_stage`] with the same `mode`: GJK on the pairs (in bound order while
+/// a bound is below the best exact distance, or on all of them), then the contact direction.
+pub fn fine_stage(model: &Model, data: &mut Data, mode: DistanceMode) -> Separation {
+    let n = model.bodies().len();
     let mut best = Candidate::none();
     match mode {
         DistanceMode::AllPairs => {
@@ -87,14 +113,6 @@ pub fn separation(model: &Model, data: &mut Data, mode: DistanceMode) -> Separat
             }
         }
         DistanceMode::Hierarchical => {
-            for k in 0..n * n {
-                let (i, j) = (k / n, k % n);
-                let b = coarse_bound(&data.coarse[0][i], &data.coarse[1][j]).bound;
-                data.order[k] = (b - PRUNE_MARGIN, k as u32);
-            }
-            // Unstable sort never allocates; the index breaks ties, so the order is total.
-            data.order
-                .sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
             for idx in 0..n * n {
                 let (bound, k) = data.order[idx];
                 if bound >= best.distance {

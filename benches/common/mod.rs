@@ -1,0 +1,243 @@
+//! Shared bench inputs: the reference polytope pairs, fixed configuration sets, refined link
+//! bodies, and where custom (non-criterion) results are written.
+#![allow(dead_code)]
+
+use dual_arm_guard::geometry::primitives::Coarse;
+use dual_arm_guard::guard::Body;
+use dual_arm_guard::robot::links::{CoarseSpec, PUMA560_LINKS};
+use dual_arm_guard::robot::puma560::{DOF, Q_MAX, Q_MIN};
+use dual_arm_guard::Vec3;
+use std::path::PathBuf;
+use std::time::Duration;
+
+/// Criterion settings for the whole suite: the full `cargo xtask bench` run must stay within
+/// ~10 minutes on a 2-core machine shared with builds, so each bench gets a short warm-up and
+/// 2.5 s of samples. 60 samples keep the median stable under that noise.
+pub fn criterion() -> criterion::Criterion {
+    criterion::Criterion::default()
+        .warm_up_time(Duration::from_millis(700))
+        .measurement_time(Duration::from_millis(2500))
+        .sample_size(60)
+        .configure_from_args()
+}
+
+/// splitmix64, the generator the tests use: deterministic and dependency-free.
+pub struct Rng(pub u64);
+
+impl Rng {
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    pub fn unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+
+    pub fn config(&mut self) -> [f64; DOF] {
+        let mut q = [0.0; DOF];
+        for i in 0..DOF {
+            q[i] = self.range(Q_MIN[i], Q_MAX[i]);
+        }
+        q
+    }
+}
+
+pub const DEG: f64 = std::f64::consts::PI / 180.0;
+
+pub type Config = ([f64; DOF], [f64; DOF]);
+
+/// 1000 configuration pairs uniformly within the joint limits (fixed seed).
+pub fn random_configs() -> Vec<Config> {
+    let mut rng = Rng(0xB3_4C_11);
+    (0..1000).map(|_| (rng.config(), rng.config())).collect()
+}
+
+/// Scenario A: arm 1 = (θ, 0, −180°, 0, 0, 0) with θ 0 → 150° linear, arm 2 =
+/// (−15°, 50°, −170°, 0, 0, 0); 1501 samples 0.1° apart (the 10 s sweep at 150 Hz).
+pub fn scenario_a_configs() -> Vec<Config> {
+    (0..=1500)
+        .map(|k| {
+            let theta = k as f64 * 0.1 * DEG;
+            (
+                [theta, 0.0, -180.0 * DEG, 0.0, 0.0, 0.0],
+                [-15.0 * DEG, 50.0 * DEG, -170.0 * DEG, 0.0, 0.0, 0.0],
+            )
+        })
+        .collect()
+}
+
+/// One class of the reference data set, as flat vertex lists.
+pub struct PairSet {
+    pub class: &'static str,
+    pub pairs: Vec<(Vec<Vec3>, Vec<Vec3>, f64)>,
+}
+
+/// Bench class names, in report order. "touching/intersecting" is split by the data's `kind`.
+pub const CLASSES: [&str; 7] = [
+    "box8",
+    "hull16",
+    "hull64",
+    "hull256",
+    "segment",
+    "touching",
+    "intersecting",
+];
+
+/// The 1200 reference pairs of `tests/data/polytope_pairs.json`, grouped by class.
+pub fn load_pairs() -> Vec<PairSet> {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/polytope_pairs.json"
+    );
+    let text = std::fs::read_to_string(path).expect("reference data present");
+    let json: serde_json::Value = serde_json::from_str(&text).expect("valid json");
+    let pts = |v: &serde_json::Value| -> Vec<Vec3> {
+        v.as_array()
+            .expect("vertex list")
+            .iter()
+            .map(|p| {
+                let c = p.as_array().expect("xyz");
+                Vec3::new(
+                    c[0].as_f64().expect("x"),
+                    c[1].as_f64().expect("y"),
+                    c[2].as_f64().expect("z"),
+                )
+            })
+            .collect()
+    };
+    let mut sets: Vec<PairSet> = CLASSES
+        .iter()
+        .map(|&class| PairSet {
+            class,
+            pairs: Vec::new(),
+        })
+        .collect();
+    for p in json["pairs"].as_array().expect("pairs") {
+        let class = p["class"].as_str().expect("class");
+        let name = if class == "touching/intersecting" {
+            p["kind"].as_str().expect("kind")
+        } else {
+            class
+        };
+        let set = sets
+            .iter_mut()
+            .find(|s| s.class == name)
+            .unwrap_or_else(|| panic!("unknown class {name}"));
+        set.pairs.push((
+            pts(&p["a"]),
+            pts(&p["b"]),
+            p["distance"].as_f64().expect("distance"),
+        ));
+    }
+    assert!(sets.iter().all(|s| !s.pairs.is_empty()));
+    sets
+}
+
+/// The PUMA link bodies with every box replaced by a "rounded box" of about `target` vertices:
+/// the box's cross-section (perpendicular to its principal axis) becomes a rectangle with
+/// rounded corners (radius 30 % of the short half-side, `target / 8` samples per corner arc),
+/// swept along the axis between the box's end faces. Every vertex lies inside the original
+/// box, hence inside the coarse model; [`assert_inside_coarse`] checks it anyway, since the
+/// hierarchical search is exact only if it holds.
+pub fn refined_bodies(target: usize) -> Vec<Body> {
+    assert!(target >= 16 && target % 8 == 0);
+    let per_corner = target / 8;
+    let bodies: Vec<Body> = PUMA560_LINKS
+        .iter()
+        .map(|link| {
+            // Sweep axis and the two cross-section axes (long, short) in the link frame.
+            let (ax, u, v) = match link.coarse {
+                CoarseSpec::Cylinder {
+                    long_axis,
+                    short_axis,
+                    ..
+                } => (3 - long_axis - short_axis, long_axis, short_axis),
+                CoarseSpec::Sphere { .. } => (2, 0, 1),
+            };
+            let (lo, hi) = (link.box_lo, link.box_hi);
+            let centre = |k: usize| 0.5 * (lo[k] + hi[k]);
+            let (hu, hv) = (0.5 * (hi[u] - lo[u]), 0.5 * (hi[v] - lo[v]));
+            let r = 0.3 * hu.min(hv);
+            let mut section = Vec::with_capacity(4 * per_corner);
+            for (q, (su, sv)) in [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)]
+                .into_iter()
+                .enumerate()
+            {
+                for s in 0..per_corner {
+                    // Arc from the corner's first edge to its second, end points included.
+                    let t = (q as f64 + s as f64 / (per_corner - 1) as f64)
+                        * std::f64::consts::FRAC_PI_2;
+                    let (pu, pv) = (
+                        su * (hu - r) + r * t.cos(),
+                        sv * (hv - r) + r * t.sin(),
+                    );
+                    section.push((centre(u) + pu, centre(v) + pv));
+                }
+            }
+            let mut vertices = Vec::with_capacity(2 * section.len());
+            for end in [lo[ax], hi[ax]] {
+                for &(pu, pv) in &section {
+                    let mut p = Vec3::zeros();
+                    p[ax] = end;
+                    p[u] = pu;
+                    p[v] = pv;
+                    vertices.push(p);
+                }
+            }
+            Body {
+                link: link.link,
+                frame: link.frame,
+                vertices,
+                coarse: link.coarse_model(),
+            }
+        })
+        .collect();
+    for b in &bodies {
+        assert_inside_coarse(b);
+    }
+    bodies
+}
+
+/// Panics unless every vertex of `b` lies inside (or on) its coarse model.
+pub fn assert_inside_coarse(b: &Body) {
+    for v in &b.vertices {
+        match b.coarse {
+            Coarse::Cylinder(c) => {
+                let x = (v - c.p0).dot(&c.e1) / c.l;
+                let y = (v - c.p0).dot(&c.e2) / c.s;
+                assert!(x * x + y * y <= 1.0 + 1e-12, "link {}: {v:?}", b.link);
+                let axis = c.p1 - c.p0;
+                let t = (v - c.p0).dot(&axis) / axis.norm_squared();
+                assert!((-1e-12..=1.0 + 1e-12).contains(&t), "link {}", b.link);
+            }
+            Coarse::Sphere(s) => assert!((v - s.center).norm() <= s.radius, "link {}", b.link),
+        }
+    }
+}
+
+/// Where benches write results criterion does not keep (per-call percentiles): beside
+/// criterion's own output, `$CRITERION_HOME` (set by `cargo xtask bench`) or the target dir.
+pub fn custom_output_dir() -> PathBuf {
+    let home = std::env::var_os("CRITERION_HOME")
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("CARGO_TARGET_DIR").map(|t| PathBuf::from(t).join("criterion")))
+        .unwrap_or_else(|| {
+            // target/release/deps/<bench> → target/criterion
+            let exe = std::env::current_exe().expect("bench executable path");
+            exe.ancestors()
+                .nth(3)
+                .expect("bench runs from a cargo target dir")
+                .join("criterion")
+        });
+    let dir = home.join("custom");
+    std::fs::create_dir_all(&dir).expect("create custom results dir");
+    dir
+}
