@@ -19,12 +19,22 @@ const AGREE: f64 = 1e-9;
 
 fn segments(c: &mut Criterion) {
     let mut rng = Rng(11);
-    let mut v = || Vec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0));
+    let mut v = || {
+        Vec3::new(
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+        )
+    };
     // Random pairs plus a quarter exactly parallel, as in the data set's segment class.
     let segs: Vec<[Vec3; 4]> = (0..1024)
         .map(|k| {
             let (p0, p1, q0) = (v(), v(), v());
-            let q1 = if k % 4 == 0 { q0 + (p1 - p0) * 0.7 } else { v() };
+            let q1 = if k % 4 == 0 {
+                q0 + (p1 - p0) * 0.7
+            } else {
+                v()
+            };
             [p0, p1, q0, q1]
         })
         .collect();
@@ -118,7 +128,11 @@ fn gjk_classes(c: &mut Criterion) {
         let mut worst = (0.0f64, 0.0f64);
         for ((a, b, reference), (sa, sb)) in set.pairs.iter().zip(&shapes) {
             let ours = gjk::distance(&a[..], &b[..], &cfg);
-            let ours = if ours.intersecting { 0.0 } else { ours.distance };
+            let ours = if ours.intersecting {
+                0.0
+            } else {
+                ours.distance
+            };
             let theirs = parry3d_f64::query::distance(&id, sa.as_ref(), &id, sb.as_ref())
                 .expect("parry supports the pair")
                 .distance;

@@ -117,7 +117,10 @@ where
 }
 
 fn table2(c: &mut Criterion) {
-    let (hier, all) = (model(DistanceMode::Hierarchical), model(DistanceMode::AllPairs));
+    let (hier, all) = (
+        model(DistanceMode::Hierarchical),
+        model(DistanceMode::AllPairs),
+    );
     for (set, configs) in sets() {
         assert_modes_agree(&hier, &all, &configs);
         let n = configs.len();
@@ -243,7 +246,10 @@ fn table2(c: &mut Criterion) {
                 );
                 state = next;
                 let n12: Vec3 = s.sep.normal;
-                black_box((j1.transpose() * (-n12 * rep.force), j2.transpose() * (n12 * rep.force)))
+                black_box((
+                    j1.transpose() * (-n12 * rep.force),
+                    j2.transpose() * (n12 * rep.force),
+                ))
             })
         });
         g.finish();
@@ -298,8 +304,15 @@ fn percentiles(_: &mut Criterion) {
         .collect();
     overhead.sort_unstable();
     let mut json = String::from("{\n");
-    let _ = writeln!(json, "  \"timer_overhead_ns_p50\": {},", overhead[overhead.len() / 2]);
-    let (hier, all) = (model(DistanceMode::Hierarchical), model(DistanceMode::AllPairs));
+    let _ = writeln!(
+        json,
+        "  \"timer_overhead_ns_p50\": {},",
+        overhead[overhead.len() / 2]
+    );
+    let (hier, all) = (
+        model(DistanceMode::Hierarchical),
+        model(DistanceMode::AllPairs),
+    );
     let mut first = true;
     for (set, configs) in sets() {
         for (m, (_, name)) in [&hier, &all].into_iter().zip(MODES) {

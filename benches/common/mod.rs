@@ -175,10 +175,7 @@ pub fn refined_bodies(target: usize) -> Vec<Body> {
                     // Arc from the corner's first edge to its second, end points included.
                     let t = (q as f64 + s as f64 / (per_corner - 1) as f64)
                         * std::f64::consts::FRAC_PI_2;
-                    let (pu, pv) = (
-                        su * (hu - r) + r * t.cos(),
-                        sv * (hv - r) + r * t.sin(),
-                    );
+                    let (pu, pv) = (su * (hu - r) + r * t.cos(), sv * (hv - r) + r * t.sin());
                     section.push((centre(u) + pu, centre(v) + pv));
                 }
             }
@@ -228,7 +225,9 @@ pub fn assert_inside_coarse(b: &Body) {
 pub fn custom_output_dir() -> PathBuf {
     let home = std::env::var_os("CRITERION_HOME")
         .map(PathBuf::from)
-        .or_else(|| std::env::var_os("CARGO_TARGET_DIR").map(|t| PathBuf::from(t).join("criterion")))
+        .or_else(|| {
+            std::env::var_os("CARGO_TARGET_DIR").map(|t| PathBuf::from(t).join("criterion"))
+        })
         .unwrap_or_else(|| {
             // target/release/deps/<bench> → target/criterion
             let exe = std::env::current_exe().expect("bench executable path");

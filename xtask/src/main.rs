@@ -4,6 +4,7 @@
 //! a fresh machine needs: system packages, Python venv, FMU build, Rust tests, C/C++ examples,
 //! Python tests.
 
+mod bench;
 mod ffi;
 mod fmu;
 mod paper;
@@ -26,6 +27,7 @@ fn main() -> ExitCode {
     let rest = if args.is_empty() { &[][..] } else { &args[1..] };
     let result = match args.first().map(String::as_str) {
         Some("test") => test(),
+        Some("bench") => bench::run(rest),
         Some("fmu") => fmu::build().map(|_| ()),
         Some("paper") => paper::run(rest),
         Some("header") => ffi::header(rest.iter().any(|a| a == "--check")),

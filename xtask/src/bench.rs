@@ -1,0 +1,579 @@
+//! `cargo xtask bench`: run the criterion benches and write `BENCHMARKS.md` from their results.
+//!
+//! Medians come from criterion's `estimates.json`; per-call step percentiles (which criterion's
+//! per-sample means cannot give) from `criterion/custom/step_latency.json`, written by
+//! `benches/guard.rs`. xtask has no dependencies, so the few numbers needed are read with a
+//! minimal key search instead of a JSON library.
+
+use crate::util;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const USAGE: &str = "cargo xtask bench [--report-only] [--quick]
+  (no flag)      run every bench in benches/ (~10 min on 2 cores), then write BENCHMARKS.md
+  --report-only  rewrite BENCHMARKS.md from the results already in target/criterion
+  --quick        short criterion runs (smoke test; the report says so)";
+
+/// The paper's Table 2 (Pentium 100 MHz, ms): hierarchical and all-pairs columns.
+const PAPER: [(&str, Option<f64>, Option<f64>); 5] = [
+    ("link search (FK + coarse stage)", Some(42.1), None),
+    ("polytope distance", Some(4.81), Some(92.4)),
+    ("Jacobians", Some(0.279), Some(0.279)),
+    ("impedance", Some(0.081), Some(0.081)),
+    ("total", Some(47.27), Some(92.769)),
+];
+
+/// coal's own C++ GJK on this machine (µs), as given in the issue.
+const COAL_US: [(&str, f64); 3] = [("box8", 0.34), ("hull16", 0.61), ("hull256", 4.6)];
+
+pub fn run(args: &[String]) -> Result<(), String> {
+    let mut report_only = false;
+    let mut quick = false;
+    for a in args {
+        match a.as_str() {
+            "--report-only" => report_only = true,
+            "--quick" => quick = true,
+            "-h" | "--help" => {
+                println!("{USAGE}");
+                return Ok(());
+            }
+            other => return Err(format!("bench: unknown argument '{other}'\n{USAGE}")),
+        }
+    }
+    let root = util::root();
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root.join("target"));
+    let home = target.join("criterion");
+    let load_before = read_trim("/proc/loadavg");
+    if !report_only {
+        let benches = bench_names(&root)?;
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let mut cmd = Command::new(cargo);
+        cmd.args(["bench", "-p", "dual-arm-guard"]);
+        for b in &benches {
+            cmd.args(["--bench", b]);
+        }
+        if quick {
+            cmd.args([
+                "--",
+                "--warm-up-time",
+                "0.2",
+                "--measurement-time",
+                "0.4",
+                "--sample-size",
+                "20",
+            ]);
+        }
+        cmd.env("CRITERION_HOME", &home);
+        util::run(&mut cmd)?;
+    }
+    let load_after = read_trim("/proc/loadavg");
+    let r = Results { home: home.clone() };
+    let md = report(&r, &load_before, &load_after, quick, report_only)?;
+    let out = root.join("BENCHMARKS.md");
+    std::fs::write(&out, md).map_err(|e| format!("{}: {e}", out.display()))?;
+    eprintln!("xtask: wrote {}", out.display());
+    Ok(())
+}
+
+fn bench_names(root: &Path) -> Result<Vec<String>, String> {
+    let dir = root.join("benches");
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .map_err(|e| format!("{}: {e}", dir.display()))?
+        .filter_map(|e| e.ok())
+        .filter_map(|e| {
+            let p = e.path();
+            (p.extension()? == "rs").then(|| p.file_stem()?.to_str().map(str::to_string))?
+        })
+        .collect();
+    names.sort();
+    Ok(names)
+}
+
+fn read_trim(path: &str) -> String {
+    std::fs::read_to_string(path)
+        .map(|s| s.trim().to_string())
+        .unwrap_or_else(|_| "unknown".into())
+}
+
+fn command_line(prog: &str, args: &[&str]) -> String {
+    Command::new(prog)
+        .args(args)
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_else(|| "unknown".into())
+}
+
+/// The number that follows `"key":` at or after byte `from` of `text`, and where it ends.
+fn number_after(text: &str, key: &str, from: usize) -> Option<(f64, usize)> {
+    let pat = format!("\"{key}\":");
+    let start = text.get(from..)?.find(&pat)? + from + pat.len();
+    let rest = text[start..].trim_start();
+    let skipped = text.len() - start - rest.len();
+    let end = rest
+        .find(|c: char| !(c.is_ascii_digit() || "+-.eE".contains(c)))
+        .unwrap_or(rest.len());
+    let v = rest[..end].parse().ok()?;
+    Some((v, start + skipped + end))
+}
+
+struct Results {
+    home: PathBuf,
+}
+
+/// A criterion median with its 95 % confidence interval (ns).
+#[derive(Clone, Copy)]
+struct Est {
+    median: f64,
+    lo: f64,
+    hi: f64,
+}
+
+impl Results {
+    /// Criterion's median estimate for bench `id`: its directory under the criterion home
+    /// (criterion turns the `/` in a group name into `_`).
+    fn est(&self, id: &str) -> Option<Est> {
+        let path = self.home.join(id).join("new").join("estimates.json");
+        let text = std::fs::read_to_string(path).ok()?;
+        let at = text.find("\"median\":")?;
+        let (lo, p) = number_after(&text, "lower_bound", at)?;
+        let (hi, p) = number_after(&text, "upper_bound", p)?;
+        let (median, _) = number_after(&text, "point_estimate", p)?;
+        Some(Est { median, lo, hi })
+    }
+
+    fn median(&self, id: &str) -> Option<f64> {
+        self.est(id).map(|e| e.median)
+    }
+
+    fn latency(&self, key: &str, field: &str) -> Option<f64> {
+        let text = std::fs::read_to_string(self.home.join("custom/step_latency.json")).ok()?;
+        // An empty key reads a top-level field.
+        let at = if key.is_empty() {
+            0
+        } else {
+            text.find(&format!("\"{key}\":"))?
+        };
+        number_after(&text, field, at).map(|x| x.0)
+    }
+
+    /// Relative width of every criterion median's 95 % CI found, for the noise summary.
+    fn ci_widths(&self) -> Vec<f64> {
+        let mut out = Vec::new();
+        let mut stack = vec![self.home.clone()];
+        while let Some(dir) = stack.pop() {
+            let Ok(rd) = std::fs::read_dir(&dir) else {
+                continue;
+            };
+            for e in rd.flatten() {
+                let p = e.path();
+                if p.is_dir() && p.file_name().is_some_and(|n| n != "base" && n != "custom") {
+                    if p.file_name().is_some_and(|n| n == "new") {
+                        if let Ok(rel) = dir.strip_prefix(&self.home) {
+                            if let Some(e) = self.est(&rel.to_string_lossy()) {
+                                out.push((e.hi - e.lo) / e.median);
+                            }
+                        }
+                    } else {
+                        stack.push(p);
+                    }
+                }
+            }
+        }
+        out.sort_by(f64::total_cmp);
+        out
+    }
+}
+
+/// A time in ns as a table cell, in ns below 1 µs and µs above.
+fn t(ns: Option<f64>) -> String {
+    match ns {
+        Some(v) if v < 1000.0 => format!("{v:.0} ns"),
+        Some(v) => format!("{:.2} µs", v / 1000.0),
+        None => "—".into(),
+    }
+}
+
+fn ratio(a: Option<f64>, b: Option<f64>) -> String {
+    match (a, b) {
+        (Some(a), Some(b)) if b > 0.0 => format!("{:.2}", a / b),
+        _ => "—".into(),
+    }
+}
+
+fn verdict(ok: Option<bool>) -> &'static str {
+    match ok {
+        Some(true) => "**met**",
+        Some(false) => "missed",
+        None => "not measured",
+    }
+}
+
+fn report(
+    r: &Results,
+    load_before: &str,
+    load_after: &str,
+    quick: bool,
+    report_only: bool,
+) -> Result<String, String> {
+    let mut md = String::new();
+    let w = &mut md;
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|c| {
+            c.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|s| s.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
+    let widths = r.ci_widths();
+    if widths.is_empty() {
+        return Err(format!(
+            "no criterion results under {} (run `cargo xtask bench` first)",
+            r.home.display()
+        ));
+    }
+    let pct = |q: f64| widths[((widths.len() - 1) as f64 * q) as usize] * 100.0;
+
+    let _ = writeln!(w, "# Benchmarks\n");
+    let _ = writeln!(
+        w,
+        "Generated by `cargo xtask bench` (criterion benches in `benches/`, this report by \
+         `xtask/src/bench.rs`; `cargo xtask bench --report-only` rewrites it from the last \
+         results). Do not edit by hand.\n"
+    );
+    if quick {
+        let _ = writeln!(
+            w,
+            "> **Quick run** (`--quick`): short samples, numbers are rough.\n"
+        );
+    }
+    let _ = writeln!(w, "| | |\n|---|---|");
+    let _ = writeln!(w, "| machine | {cpu}, {cores} logical cores |");
+    let _ = writeln!(
+        w,
+        "| OS / toolchain | Linux {} / {} |",
+        read_trim("/proc/sys/kernel/osrelease"),
+        command_line("rustc", &["-V"])
+    );
+    let _ = writeln!(
+        w,
+        "| commit | {} |",
+        command_line("git", &["log", "-1", "--format=%h %s"])
+    );
+    let _ = writeln!(
+        w,
+        "| date | {} |",
+        command_line("date", &["-u", "+%Y-%m-%d %H:%M UTC"])
+    );
+    if !report_only {
+        let _ = writeln!(
+            w,
+            "| load average (1, 5, 15 min) | before: {}; after: {} |",
+            first3(load_before),
+            first3(load_after)
+        );
+    }
+    let _ = writeln!(
+        w,
+        "| noise | width of criterion's 95 % CI on the median, relative: median {:.1} %, \
+         90th percentile {:.1} %, worst {:.1} % over {} benches |\n",
+        pct(0.5),
+        pct(0.9),
+        pct(1.0),
+        widths.len()
+    );
+    let _ = writeln!(
+        w,
+        "All times are criterion medians of per-sample means unless marked as per-call \
+         percentiles. Each bench cycles through a fixed input set (1000 random configurations \
+         within the joint limits, or scenario A's 1501-sample sweep, or the class's pairs), so \
+         a median is the mean over that set.\n"
+    );
+
+    // Table 2.
+    let _ = writeln!(w, "## The guard step, as the paper's Table 2\n");
+    let _ = writeln!(
+        w,
+        "Paper: Pentium 100 MHz, ms. Ours: default PUMA model (8-vertex boxes), µs. \"Link \
+         search\" is forward kinematics of both arms plus the coarse stage (world-frame coarse \
+         models, 16 lower bounds, sort); in all-pairs mode the coarse stage only moves the \
+         coarse models (kept for the contact fallback). Stages are timed on their own (the \
+         coarse and polytope stages over pre-staged workspaces, 32 at a time); \"total\" is \
+         `guard::step` itself.\n"
+    );
+    for set in ["random", "scenario_a"] {
+        let s = |id: &str| r.median(&format!("step_{set}/{id}"));
+        let fk = s("fk");
+        let add = |a: Option<f64>, b: Option<f64>| Some(a? + b?);
+        let rows: [(&str, [Option<f64>; 2]); 7] = [
+            ("  forward kinematics, both arms", [fk, fk]),
+            (
+                "  coarse stage",
+                [s("coarse/hierarchical"), s("coarse/all_pairs")],
+            ),
+            (
+                "link search (FK + coarse stage)",
+                [
+                    add(fk, s("coarse/hierarchical")),
+                    add(fk, s("coarse/all_pairs")),
+                ],
+            ),
+            (
+                "polytope distance",
+                [s("polytope/hierarchical"), s("polytope/all_pairs")],
+            ),
+            ("Jacobians", [s("jacobian"), s("jacobian")]),
+            ("impedance", [s("impedance"), s("impedance")]),
+            ("total", [s("total/hierarchical"), s("total/all_pairs")]),
+        ];
+        let _ = writeln!(
+            w,
+            "### {}\n",
+            if set == "random" {
+                "Random configurations"
+            } else {
+                "Scenario A sweep (arm 1 = (θ, 0, −180°, 0, 0, 0), θ 0 → 150°; arm 2 = (−15°, 50°, −170°, 0, 0, 0))"
+            }
+        );
+        let _ = writeln!(
+            w,
+            "| stage | paper hier. (ms) | ours hier. | paper all-pairs (ms) | ours all-pairs | all-pairs / hier. |"
+        );
+        let _ = writeln!(w, "|---|---:|---:|---:|---:|---:|");
+        for (name, [h, a]) in rows {
+            let paper = PAPER.iter().find(|p| p.0 == name);
+            let ms = |v: Option<f64>| v.map_or("".into(), |v| format!("{v}"));
+            let _ = writeln!(
+                w,
+                "| {name} | {} | {} | {} | {} | {} |",
+                ms(paper.and_then(|p| p.1)),
+                t(h),
+                ms(paper.and_then(|p| p.2)),
+                t(a),
+                ratio(a, h)
+            );
+        }
+        let sum = |m: &str| {
+            Some(
+                fk? + s(&format!("coarse/{m}"))?
+                    + s(&format!("polytope/{m}"))?
+                    + s("jacobian")?
+                    + s("impedance")?,
+            )
+        };
+        let _ = writeln!(
+            w,
+            "| *sum of the stages* | | {} | | {} | |",
+            t(sum("hierarchical")),
+            t(sum("all_pairs"))
+        );
+        let _ = writeln!(
+            w,
+            "| *FK + both stages in one call* | | {} | | {} | |\n",
+            t(s("distance/hierarchical")),
+            t(s("distance/all_pairs"))
+        );
+    }
+
+    // Per-call latency.
+    let _ = writeln!(w, "## Per-call step latency\n");
+    let _ = writeln!(
+        w,
+        "Each `guard::step` call timed on its own with `std::time::Instant` (60 000 calls per \
+         row, cycling through the set; the timer itself costs ≈ {} ns per reading pair and is \
+         included). The tail includes whatever the shared machine's scheduler did.\n",
+        r.latency("", "timer_overhead_ns_p50")
+            .map_or("?".into(), |v| format!("{v:.0}"))
+    );
+    let _ = writeln!(
+        w,
+        "| set / mode | p50 | p90 | p99 | p99.9 | max | mean | GJK calls / step | in contact |"
+    );
+    let _ = writeln!(w, "|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for key in [
+        "random/hierarchical",
+        "random/all_pairs",
+        "scenario_a/hierarchical",
+        "scenario_a/all_pairs",
+    ] {
+        let l = |f: &str| r.latency(key, f);
+        let _ = writeln!(
+            w,
+            "| {key} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            t(l("p50_ns")),
+            t(l("p90_ns")),
+            t(l("p99_ns")),
+            t(l("p999_ns")),
+            t(l("max_ns")),
+            t(l("mean_ns")),
+            l("gjk_calls_per_step").map_or("—".into(), |v| format!("{v:.2}")),
+            l("contact_fraction").map_or("—".into(), |v| format!("{:.0} %", v * 100.0)),
+        );
+    }
+    let _ = writeln!(w);
+
+    // Scaling.
+    let _ = writeln!(w, "## Scaling with refined link polytopes\n");
+    let _ = writeln!(
+        w,
+        "`guard::step` over the random configurations with every link box replaced by a rounded \
+         box of the given vertex count (cross-section corners rounded, swept along the link \
+         axis; every vertex checked inside its coarse model, and hierarchical == all-pairs \
+         checked on every configuration before timing). 8 = the default model.\n"
+    );
+    let _ = writeln!(
+        w,
+        "| vertices / link | hierarchical | all-pairs | all-pairs / hierarchical |"
+    );
+    let _ = writeln!(w, "|---:|---:|---:|---:|");
+    for v in [8, 16, 64, 256] {
+        let h = r.median(&format!("scaling/hierarchical/{v}"));
+        let a = r.median(&format!("scaling/all_pairs/{v}"));
+        let _ = writeln!(w, "| {v} | {} | {} | {} |", t(h), t(a), ratio(a, h));
+    }
+    let _ = writeln!(w);
+
+    // GJK.
+    let _ = writeln!(w, "## Geometry kernels\n");
+    let _ = writeln!(
+        w,
+        "GJK distance on the reference pairs of `tests/data/polytope_pairs.json`, per class. \
+         Before timing, ours and parry3d-f64 (`query::distance` on `ConvexPolyhedron::from_convex_hull`, \
+         or `Segment`, identity poses) are both checked against the reference distance on every \
+         pair (to 1e-9 m). *Warm*: `gjk::distance_warm` from the same pair's previous result \
+         (the pair unchanged, the best case for a control loop). coal: its own C++ GJK measured \
+         on this machine (given, not re-run here).\n"
+    );
+    let _ = writeln!(
+        w,
+        "| class | ours cold | ours warm | parry distance | parry closest_points | ours cold / parry | coal | ours cold / coal |"
+    );
+    let _ = writeln!(w, "|---|---:|---:|---:|---:|---:|---:|---:|");
+    for class in [
+        "box8",
+        "hull16",
+        "hull64",
+        "hull256",
+        "segment",
+        "touching",
+        "intersecting",
+    ] {
+        let g = |id: &str| r.median(&format!("gjk_{class}/{id}"));
+        let coal = COAL_US.iter().find(|c| c.0 == class).map(|c| c.1 * 1000.0);
+        let _ = writeln!(
+            w,
+            "| {class} | {} | {} | {} | {} | {} | {} | {} |",
+            t(g("ours_cold")),
+            t(g("ours_warm")),
+            t(g("parry")),
+            t(g("parry_closest_points")),
+            ratio(g("ours_cold"), g("parry")),
+            t(coal),
+            ratio(g("ours_cold"), coal)
+        );
+    }
+    let _ = writeln!(w);
+    let _ = writeln!(w, "| kernel | median |\n|---|---:|");
+    let _ = writeln!(
+        w,
+        "| segment–segment closest points | {} |",
+        t(r.median("segment_closest_points"))
+    );
+    let _ = writeln!(
+        w,
+        "| one coarse bound (elliptic cylinder vs cylinder / sphere) | {} |\n",
+        t(r.median("coarse_bound"))
+    );
+
+    // FMU.
+    let fmu = r.median("fmu/do_step");
+    let rust = r.median("fmu/rust_step");
+    if fmu.is_some() {
+        let _ = writeln!(w, "## FMU overhead\n");
+        let _ = writeln!(
+            w,
+            "One sample through the FMI 2.0 C symbols (`fmi2SetReal` inputs, `fmi2DoStep`, \
+             `fmi2GetReal` outputs) against `guard::step` on the same inputs.\n"
+        );
+        let _ = writeln!(w, "| | median |\n|---|---:|");
+        let _ = writeln!(w, "| `guard::step` | {} |", t(rust));
+        let _ = writeln!(w, "| FMU sample | {} |", t(fmu));
+        let _ = writeln!(
+            w,
+            "| overhead | {} |\n",
+            t(fmu.zip(rust).map(|(a, b)| a - b))
+        );
+    }
+
+    // Targets.
+    let _ = writeln!(w, "## Targets\n");
+    let _ = writeln!(w, "| target | now | status |\n|---|---:|---|");
+    for (class, factor) in [("box8", 0.5), ("hull16", 0.5), ("hull256", 0.35)] {
+        let ours = r.median(&format!("gjk_{class}/ours_cold"));
+        let coal = COAL_US.iter().find(|c| c.0 == class).map(|c| c.1 * 1000.0);
+        let _ = writeln!(
+            w,
+            "| GJK {class} ≤ {factor} × coal ({}) | {} ({}×) | {} |",
+            t(coal.map(|c| c * factor)),
+            t(ours),
+            ratio(ours, coal),
+            verdict(ours.zip(coal).map(|(o, c)| o <= factor * c))
+        );
+    }
+    let seg = r.median("segment_closest_points");
+    let _ = writeln!(
+        w,
+        "| segment–segment ≤ 50 ns | {} | {} |",
+        t(seg),
+        verdict(seg.map(|s| s <= 50.0))
+    );
+    let p50 = r.latency("random/hierarchical", "p50_ns");
+    let crit = r.median("step_random/total/hierarchical");
+    let _ = writeln!(
+        w,
+        "| full step ≤ 1 µs median (random configurations) | {} per-call p50, {} criterion | {} |",
+        t(p50),
+        t(crit),
+        verdict(p50.map(|m| m <= 1000.0))
+    );
+    let p999 = r.latency("random/hierarchical", "p999_ns");
+    let _ = writeln!(
+        w,
+        "| full step p99.9 ≤ 5 µs | {} | {} |",
+        t(p999),
+        verdict(p999.map(|m| m <= 5000.0))
+    );
+    for (v, want) in [(8, 5.0), (256, 20.0)] {
+        let h = r.median(&format!("scaling/hierarchical/{v}"));
+        let a = r.median(&format!("scaling/all_pairs/{v}"));
+        let x = a.zip(h).map(|(a, h)| a / h);
+        let _ = writeln!(
+            w,
+            "| hierarchical ≥ {want} × faster than all-pairs at {v} vertices/link | {}× | {} |",
+            x.map_or("—".into(), |x| format!("{x:.1}")),
+            verdict(x.map(|x| x >= want))
+        );
+    }
+    let _ = writeln!(
+        w,
+        "| `fmi2DoStep` overhead ≤ 0.3 µs | {} | {} |",
+        t(fmu.zip(rust).map(|(a, b)| a - b)),
+        verdict(fmu.zip(rust).map(|(a, b)| a - b <= 300.0))
+    );
+    Ok(md)
+}
+
+fn first3(loadavg: &str) -> String {
+    loadavg
+        .split_whitespace()
+        .take(3)
+        .collect::<Vec<_>>()
+        .join(", ")
+}
