@@ -116,16 +116,7 @@ impl SupportMap for [Vec3] {
     /// origin with index `usize::MAX` (callers validate their polytopes beforehand).
     #[inline]
     fn support(&self, dir: &Vec3) -> (Vec3, usize) {
-        let mut best = usize::MAX;
-        let mut best_dot = f64::NEG_INFINITY;
-        for (i, v) in self.iter().enumerate() {
-            let d = v.dot(dir);
-            // `best == usize::MAX` picks the first vertex even when every product is NaN.
-            if d > best_dot || best == usize::MAX {
-                best_dot = d;
-                best = i;
-            }
-        }
+        let best = argmax_dot(self, dir);
         match self.get(best) {
             Some(v) => (*v, best),
             None => (Vec3::zeros(), usize::MAX),
@@ -136,6 +127,71 @@ impl SupportMap for [Vec3] {
     fn vertex(&self, index: usize) -> Option<Vec3> {
         self.get(index).copied()
     }
+}
+
+/// Index of the first vertex with the largest `v·dir`, or `usize::MAX` for an empty slice.
+///
+/// NaN products never win, except that a NaN at index 0 keeps index 0 (the first vertex is
+/// taken before any comparison). Past 16 vertices four running maxima over interleaved
+/// vertices break the compare-and-select dependency chain that otherwise serialises the
+/// loop; merging them by value, then lowest index, gives exactly the sequential answer.
+#[inline]
+fn argmax_dot(v: &[Vec3], dir: &Vec3) -> usize {
+    let Some(first) = v.first() else {
+        return usize::MAX;
+    };
+    let d0 = first.dot(dir);
+    if v.len() < 16 || d0.is_nan() {
+        let (mut best, mut best_dot) = (0, d0);
+        for (i, p) in v.iter().enumerate().skip(1) {
+            let d = p.dot(dir);
+            if d > best_dot {
+                best_dot = d;
+                best = i;
+            }
+        }
+        return best;
+    }
+    // Lane k holds the first maximum over indices ≡ k (mod 4); lane 0 starts with vertex 0
+    // as the sequential loop does, the others start empty (index MAX, value −∞).
+    let mut bi = [0, usize::MAX, usize::MAX, usize::MAX];
+    let mut bd = [d0, f64::NEG_INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
+    let mut i = 1;
+    while i < 4 {
+        let d = v[i].dot(dir);
+        if d > bd[i] {
+            bd[i] = d;
+            bi[i] = i;
+        }
+        i += 1;
+    }
+    let chunks = v.len() / 4;
+    for c in 1..chunks {
+        let base = 4 * c;
+        for k in 0..4 {
+            let d = v[base + k].dot(dir);
+            if d > bd[k] {
+                bd[k] = d;
+                bi[k] = base + k;
+            }
+        }
+    }
+    for (j, p) in v.iter().enumerate().skip(4 * chunks) {
+        let d = p.dot(dir);
+        let k = j % 4;
+        if d > bd[k] {
+            bd[k] = d;
+            bi[k] = j;
+        }
+    }
+    let (mut best, mut best_dot) = (bi[0], bd[0]);
+    for k in 1..4 {
+        if bi[k] != usize::MAX && (bd[k] > best_dot || (bd[k] == best_dot && bi[k] < best)) {
+            best = bi[k];
+            best_dot = bd[k];
+        }
+    }
+    best
 }
 
 impl<const N: usize> SupportMap for [Vec3; N] {
@@ -280,11 +336,18 @@ impl Simplex {
 
     /// Replace by the subset and weights chosen by the sub-algorithm.
     fn reduce_to(&mut self, r: &Reduced) {
-        let old = self.v;
+        // Keeping every vertex in place (the common case while the simplex grows) needs no
+        // reordering at all.
+        if r.len == self.len && r.idx[..r.len].iter().enumerate().all(|(i, &j)| i == j) {
+            self.lambda[..r.len].copy_from_slice(&r.lam[..r.len]);
+            return;
+        }
+        let mut v = [self.v[0]; 4];
         for i in 0..r.len {
-            self.v[i] = old[r.idx[i]];
+            v[i] = self.v[r.idx[i]];
             self.lambda[i] = r.lam[i];
         }
+        self.v[..r.len].copy_from_slice(&v[..r.len]);
         self.len = r.len;
     }
 
@@ -355,21 +418,22 @@ fn gjk<A: SupportMap + ?Sized, B: SupportMap + ?Sized>(
             status = GjkStatus::Converged;
             break;
         }
-        let mut candidate = simplex;
-        if !candidate.push_unique(w) {
+        // Grown in place and shrunk back on failure: copying the whole simplex per
+        // iteration was a measurable share of a box–box query.
+        if !simplex.push_unique(w) {
             // s_K(−ν) is already in W, so no subset can get closer: rounding floor.
             status = GjkStatus::Degenerate;
             break;
         }
-        let r = closest_of(&candidate.points(), candidate.len);
+        let r = closest_of(&simplex.points(), simplex.len);
         let r_sq = r.v.norm_squared();
         // |ν| strictly decreases in exact arithmetic; if it does not, keep the best so far.
         if r_sq.is_nan() || r_sq >= nu_sq {
+            simplex.len -= 1;
             status = GjkStatus::Degenerate;
             break;
         }
-        candidate.reduce_to(&r);
-        simplex = candidate;
+        simplex.reduce_to(&r);
         nu = r.v;
         nu_sq = r_sq;
     }

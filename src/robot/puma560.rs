@@ -174,6 +174,18 @@ impl Frames {
     }
 }
 
+/// `sin_cos` of each row's twist `α_i`, which is constant: half of forward kinematics' `sin_cos`
+/// calls went to recomputing these. The values are what `f64::sin_cos` returns for
+/// `±FRAC_PI_2` and `0` (a unit test checks they match bit for bit).
+const ALPHA_SIN_COS: [(f64, f64); DOF] = [
+    (1.0, 6.123233995736766e-17),
+    (0.0, 1.0),
+    (-1.0, 6.123233995736766e-17),
+    (1.0, 6.123233995736766e-17),
+    (-1.0, 6.123233995736766e-17),
+    (0.0, 1.0),
+];
+
 /// Forward kinematics of every frame, in the world, for an arm standing at `base`.
 pub fn forward_kinematics(base: &BasePose, q: &[f64; DOF], out: &mut Frames) {
     let mut r = base.rotation();
@@ -182,7 +194,7 @@ pub fn forward_kinematics(base: &BasePose, q: &[f64; DOF], out: &mut Frames) {
     out.origin[0] = o;
     for (i, row) in DH.iter().enumerate() {
         let (st, ct) = (q[i] + row.offset).sin_cos();
-        let (sa, ca) = row.alpha.sin_cos();
+        let (sa, ca) = ALPHA_SIN_COS[i];
         // Rz(θ) Tz(d) Tx(a) Rx(α) as one homogeneous transform.
         let local = Mat3::new(ct, -st * ca, st * sa, st, ct * ca, -ct * sa, 0.0, sa, ca);
         let t = Vec3::new(row.a * ct, row.a * st, row.d);
@@ -229,6 +241,14 @@ pub fn limit_violations(q: &[f64; DOF]) -> u8 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn alpha_table_is_sin_cos_of_the_twists() {
+        for (row, &(sa, ca)) in DH.iter().zip(&ALPHA_SIN_COS) {
+            let (s, c) = row.alpha.sin_cos();
+            assert_eq!((s.to_bits(), c.to_bits()), (sa.to_bits(), ca.to_bits()));
+        }
+    }
 
     #[test]
     fn qz_origins_match_the_fact_sheet() {
