@@ -73,7 +73,8 @@ pub fn separation(model: &Model, data: &mut Data, mode: DistanceMode) -> Separat
 }
 
 /// Stage 1 for the frames in `data.frames`: world-frame coarse models and, in
-/// [`DistanceMode::Hierarchical`], every pair's lower bound sorted into the search order.
+/// [`DistanceMode::Hierarchical`], every pair's lower bound (visited in increasing order by
+/// [`fine_stage`]).
 ///
 /// Public so benchmarks can time the paper's "coarse link search" on its own; [`fine_stage`]
 /// must follow before anything reads the world-frame vertices.
@@ -95,10 +96,26 @@ pub fn coarse_stage(model: &Model, data: &mut Data, mode: DistanceMode) {
             let b = coarse_bound(&data.coarse[0][i], &data.coarse[1][j]).bound;
             data.order[k] = (b - PRUNE_MARGIN, k as u32);
         }
-        // Unstable sort never allocates; the index breaks ties, so the order is total.
-        data.order
-            .sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     }
+}
+
+/// Moves the least entry of `order` (by bound, then pair index: a total order) to the front
+/// and returns it.
+///
+/// [`fine_stage`] visits pairs in this order but usually stops after two or three, so
+/// selecting them one at a time costs less than sorting all of them, and yields exactly the
+/// sequence a sort would.
+#[inline]
+fn select_least(order: &mut [(f64, u32)]) -> (f64, u32) {
+    let mut m = 0;
+    for i in 1..order.len() {
+        let (a, b) = (order[i], order[m]);
+        if a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).is_lt() {
+            m = i;
+        }
+    }
+    order.swap(0, m);
+    order[0]
 }
 
 /// Stage 2 after [`coarse_stage`] with the same `mode`: GJK on the pairs (in bound order while
@@ -114,9 +131,14 @@ pub fn fine_stage(model: &Model, data: &mut Data, mode: DistanceMode) -> Separat
         }
         DistanceMode::Hierarchical => {
             for idx in 0..n * n {
-                let (bound, k) = data.order[idx];
+                let (bound, k) = select_least(&mut data.order[idx..]);
                 if bound >= best.distance {
                     break;
+                }
+                // In contact (best distance 0) a pair can only win the tie-break, which needs
+                // a lower index: skipping the others is exact and saves GJK calls.
+                if best.distance == 0.0 && k as usize > best.pair {
+                    continue;
                 }
                 best.consider(model, data, k as usize, n);
             }
