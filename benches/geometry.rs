@@ -7,6 +7,7 @@ mod common;
 use common::{load_pairs, Rng};
 use criterion::{criterion_group, criterion_main, Criterion};
 use dual_arm_guard::geometry::gjk::{self, GjkConfig, WarmStart};
+use dual_arm_guard::geometry::hull::ConvexHull;
 use dual_arm_guard::geometry::primitives::{coarse_bound, Coarse, EllipticCylinder, Sphere};
 use dual_arm_guard::geometry::segment;
 use dual_arm_guard::Vec3;
@@ -179,6 +180,42 @@ fn gjk_classes(c: &mut Criterion) {
                 ))
             })
         });
+        // Hill-climbing support over the hull's edge graph (construction outside the loop),
+        // where every polytope of the class has a hull (not for segments).
+        let hulls: Option<Vec<(ConvexHull, ConvexHull)>> = set
+            .pairs
+            .iter()
+            .map(|(a, b, _)| Some((ConvexHull::new(a.clone())?, ConvexHull::new(b.clone())?)))
+            .collect();
+        if let Some(hulls) = &hulls {
+            for ((ha, hb), (_, _, reference)) in hulls.iter().zip(&set.pairs) {
+                let r = gjk::distance(ha, hb, &cfg);
+                let d = if r.intersecting { 0.0 } else { r.distance };
+                assert!(
+                    (d - reference).abs() <= AGREE,
+                    "{}: hill-climbing {d} vs reference {reference}",
+                    set.class
+                );
+            }
+            let mut i = 0;
+            g.bench_function("ours_hill", |bch| {
+                bch.iter(|| {
+                    let (ha, hb) = &hulls[i % n];
+                    i += 1;
+                    black_box(gjk::distance(black_box(ha), hb, &cfg))
+                })
+            });
+            let mut warm = vec![WarmStart::default(); n];
+            let mut i = 0;
+            g.bench_function("ours_hill_warm", |bch| {
+                bch.iter(|| {
+                    let k = i % n;
+                    i += 1;
+                    let (ha, hb) = &hulls[k];
+                    black_box(gjk::distance_warm(black_box(ha), hb, &cfg, &mut warm[k]))
+                })
+            });
+        }
         let mut i = 0;
         g.bench_function("parry", |bch| {
             bch.iter(|| {

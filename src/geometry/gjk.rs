@@ -143,11 +143,11 @@ fn argmax_dot(v: &[Vec3], dir: &Vec3) -> usize {
     let d0 = first.dot(dir);
     if v.len() < 16 || d0.is_nan() {
         let (mut best, mut best_dot) = (0, d0);
-        for (i, p) in v.iter().enumerate().skip(1) {
+        for (i, p) in v[1..].iter().enumerate() {
             let d = p.dot(dir);
             if d > best_dot {
                 best_dot = d;
-                best = i;
+                best = i + 1;
             }
         }
         return best;
@@ -343,8 +343,8 @@ impl Simplex {
             return;
         }
         let mut v = [self.v[0]; 4];
-        for i in 0..r.len {
-            v[i] = self.v[r.idx[i]];
+        for (i, (slot, &j)) in v.iter_mut().zip(&r.idx).take(r.len).enumerate() {
+            *slot = self.v[j];
             self.lambda[i] = r.lam[i];
         }
         self.v[..r.len].copy_from_slice(&v[..r.len]);

@@ -2,5 +2,6 @@
 //! coarse primitives (elliptic cylinders, spheres) whose support values bound link distances.
 
 pub mod gjk;
+pub mod hull;
 pub mod primitives;
 pub mod segment;

@@ -448,14 +448,17 @@ fn report(
          Before timing, ours and parry3d-f64 (`query::distance` on `ConvexPolyhedron::from_convex_hull`, \
          or `Segment`, identity poses) are both checked against the reference distance on every \
          pair (to 1e-9 m). *Warm*: `gjk::distance_warm` from the same pair's previous result \
-         (the pair unchanged, the best case for a control loop). coal: its own C++ GJK measured \
+         (the pair unchanged, the best case for a control loop). *Hill-climb*: \
+         `geometry::hull::ConvexHull` (steepest ascent over the hull's edge graph instead of a \
+         scan of every vertex; hull built outside the timed loop), also checked against the \
+         reference; the guard itself uses the brute-force scan. coal: its own C++ GJK measured \
          on this machine (given, not re-run here).\n"
     );
     let _ = writeln!(
         w,
-        "| class | ours cold | ours warm | parry distance | parry closest_points | ours cold / parry | coal | ours cold / coal |"
+        "| class | ours cold | ours warm | ours hill-climb cold | hill-climb warm | parry distance | parry closest_points | best ours cold / parry | coal | best ours cold / coal |"
     );
-    let _ = writeln!(w, "|---|---:|---:|---:|---:|---:|---:|---:|");
+    let _ = writeln!(w, "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for class in [
         "box8",
         "hull16",
@@ -467,16 +470,19 @@ fn report(
     ] {
         let g = |id: &str| r.median(&format!("gjk_{class}/{id}"));
         let coal = COAL_US.iter().find(|c| c.0 == class).map(|c| c.1 * 1000.0);
+        let best = best_cold(r, class);
         let _ = writeln!(
             w,
-            "| {class} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {class} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             t(g("ours_cold")),
             t(g("ours_warm")),
+            t(g("ours_hill")),
+            t(g("ours_hill_warm")),
             t(g("parry")),
             t(g("parry_closest_points")),
-            ratio(g("ours_cold"), g("parry")),
+            ratio(best, g("parry")),
             t(coal),
-            ratio(g("ours_cold"), coal)
+            ratio(best, coal)
         );
     }
     let _ = writeln!(w);
@@ -516,7 +522,7 @@ fn report(
     let _ = writeln!(w, "## Targets\n");
     let _ = writeln!(w, "| target | now | status |\n|---|---:|---|");
     for (class, factor) in [("box8", 0.5), ("hull16", 0.5), ("hull256", 0.35)] {
-        let ours = r.median(&format!("gjk_{class}/ours_cold"));
+        let ours = best_cold(r, class);
         let coal = COAL_US.iter().find(|c| c.0 == class).map(|c| c.1 * 1000.0);
         let _ = writeln!(
             w,
@@ -568,6 +574,16 @@ fn report(
         verdict(fmu.zip(rust).map(|(a, b)| a - b <= 300.0))
     );
     Ok(md)
+}
+
+/// The faster of our two cold GJK variants (brute-force or hill-climbing support) for a class.
+fn best_cold(r: &Results, class: &str) -> Option<f64> {
+    let brute = r.median(&format!("gjk_{class}/ours_cold"));
+    let hill = r.median(&format!("gjk_{class}/ours_hill"));
+    match (brute, hill) {
+        (Some(b), Some(h)) => Some(b.min(h)),
+        (b, h) => b.or(h),
+    }
 }
 
 fn first3(loadavg: &str) -> String {

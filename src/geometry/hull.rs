@@ -1,0 +1,373 @@
+//! Convex polytopes with vertex adjacency, whose support map climbs the hull's edge graph
+//! instead of scanning every vertex.
+//!
+//! On a convex polytope a vertex that does not maximise `v·d` always has a hull neighbour with
+//! a larger product, so steepest ascent along hull edges ends at a maximiser. From a start
+//! vertex picked among a few precomputed extreme vertices, a 256-vertex hull is usually
+//! climbed in a handful of steps of ~6 neighbours each, instead of 256 products: the lever
+//! for GJK past a few dozen vertices (below that, the brute-force scan of `[Vec3]` is as fast).
+//!
+//! The adjacency comes from an incremental convex hull built once, at construction, in
+//! whatever frame the vertices are given; it is invariant under rigid motions, so
+//! [`HullTopology`] can be kept with a body and paired with its moving world-frame vertices
+//! ([`HullView`]). Construction refuses (returns `None`) flat or degenerate point sets and any
+//! hull that fails its own consistency checks; callers then use the brute-force support.
+//!
+//! Ties: where several vertices share the largest product (parallel faces) the climb may stop
+//! at a different one than the brute-force scan (which takes the first index), so GJK results
+//! can differ from the `[Vec3]` support map by rounding, and witness points on parallel faces
+//! can be different points of the same face. Deterministic for identical input.
+
+use crate::geometry::gjk::SupportMap;
+use crate::Vec3;
+
+/// Start directions: the 6 axes and 8 diagonals. The climb starts at the precomputed extreme
+/// vertex of whichever is closest to the query direction.
+const STARTS: [[f64; 3]; 14] = [
+    [1.0, 0.0, 0.0],
+    [-1.0, 0.0, 0.0],
+    [0.0, 1.0, 0.0],
+    [0.0, -1.0, 0.0],
+    [0.0, 0.0, 1.0],
+    [0.0, 0.0, -1.0],
+    [1.0, 1.0, 1.0],
+    [1.0, 1.0, -1.0],
+    [1.0, -1.0, 1.0],
+    [1.0, -1.0, -1.0],
+    [-1.0, 1.0, 1.0],
+    [-1.0, 1.0, -1.0],
+    [-1.0, -1.0, 1.0],
+    [-1.0, -1.0, -1.0],
+];
+
+/// The hull's edge graph (compressed rows) and the start table, independent of the frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HullTopology {
+    /// `neighbours[first[i]..first[i + 1]]` are the hull neighbours of vertex `i`.
+    first: Vec<u32>,
+    neighbours: Vec<u32>,
+    /// Vertex to start from for each of [`STARTS`], in the construction frame.
+    start: [u32; 14],
+    /// Vertices (construction order) that lie inside the hull, never returned by the climb.
+    interior: usize,
+}
+
+impl HullTopology {
+    /// The edge graph of `conv(vertices)`, or `None` for fewer than 4 points, a flat or
+    /// otherwise degenerate set, or a hull that fails its consistency checks.
+    pub fn new(vertices: &[Vec3]) -> Option<Self> {
+        let faces = incremental_hull(vertices)?;
+        let n = vertices.len();
+        let mut edges: Vec<(u32, u32)> = Vec::with_capacity(faces.len() * 6);
+        for f in &faces {
+            for e in 0..3 {
+                let (a, b) = (f[e], f[(e + 1) % 3]);
+                edges.push((a, b));
+                edges.push((b, a));
+            }
+        }
+        edges.sort_unstable();
+        edges.dedup();
+        // A closed triangulated surface: every directed edge once per face, so E = 3F/2 and
+        // Euler's V − E + F = 2 over the vertices the faces use.
+        let used: Vec<bool> = {
+            let mut u = vec![false; n];
+            for f in &faces {
+                for &v in f {
+                    u[v as usize] = true;
+                }
+            }
+            u
+        };
+        let v_used = used.iter().filter(|&&u| u).count();
+        let e = edges.len() / 2;
+        if faces.len() * 3 != e * 2 || v_used + faces.len() != e + 2 {
+            return None;
+        }
+        let mut first = vec![0u32; n + 1];
+        for &(a, _) in &edges {
+            first[a as usize + 1] += 1;
+        }
+        for i in 0..n {
+            first[i + 1] += first[i];
+        }
+        let neighbours = edges.iter().map(|&(_, b)| b).collect();
+        let mut start = [0u32; 14];
+        for (s, d) in start.iter_mut().zip(STARTS) {
+            let d = Vec3::from(d);
+            let mut best = (f64::NEG_INFINITY, 0u32);
+            for (i, v) in vertices.iter().enumerate() {
+                if used[i] && v.dot(&d) > best.0 {
+                    best = (v.dot(&d), i as u32);
+                }
+            }
+            *s = best.1;
+        }
+        Some(Self {
+            first,
+            neighbours,
+            start,
+            interior: n - v_used,
+        })
+    }
+
+    /// Number of input points that are not hull vertices.
+    pub fn interior_points(&self) -> usize {
+        self.interior
+    }
+
+    /// Steepest ascent of `v·dir` over the edge graph, for `vertices` = the construction
+    /// vertices moved by a rotation `rot` (so the start table is looked up in the
+    /// construction frame as `rotᵀ dir`).
+    #[inline]
+    fn climb(&self, vertices: &[Vec3], dir: &Vec3, local_dir: &Vec3) -> usize {
+        let mut s = 0;
+        let mut sd = f64::NEG_INFINITY;
+        for (k, d) in STARTS.iter().enumerate() {
+            let p = local_dir.x * d[0] + local_dir.y * d[1] + local_dir.z * d[2];
+            if p > sd {
+                sd = p;
+                s = k;
+            }
+        }
+        self.climb_from(vertices, dir, self.start[s] as usize)
+    }
+
+    /// Steepest ascent from vertex `cur` (which must be a hull vertex).
+    #[inline]
+    fn climb_from(&self, vertices: &[Vec3], dir: &Vec3, mut cur: usize) -> usize {
+        let mut cur_dot = vertices[cur].dot(dir);
+        loop {
+            let mut next = cur;
+            let (lo, hi) = (self.first[cur] as usize, self.first[cur + 1] as usize);
+            for &nb in &self.neighbours[lo..hi] {
+                let d = vertices[nb as usize].dot(dir);
+                if d > cur_dot {
+                    cur_dot = d;
+                    next = nb as usize;
+                }
+            }
+            if next == cur {
+                return cur;
+            }
+            cur = next;
+        }
+    }
+}
+
+/// A convex polytope that owns its vertices and topology (for polytopes fixed in one frame).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConvexHull {
+    vertices: Vec<Vec3>,
+    topology: HullTopology,
+}
+
+impl ConvexHull {
+    /// See [`HullTopology::new`]; `None` where it refuses.
+    pub fn new(vertices: Vec<Vec3>) -> Option<Self> {
+        let topology = HullTopology::new(&vertices)?;
+        Some(Self { vertices, topology })
+    }
+
+    /// The vertices, in the order given.
+    pub fn vertices(&self) -> &[Vec3] {
+        &self.vertices
+    }
+
+    /// The topology, to pair with moved copies of the vertices in a [`HullView`].
+    pub fn topology(&self) -> &HullTopology {
+        &self.topology
+    }
+}
+
+impl SupportMap for ConvexHull {
+    #[inline]
+    fn support(&self, dir: &Vec3) -> (Vec3, usize) {
+        let i = self.topology.climb(&self.vertices, dir, dir);
+        (self.vertices[i], i)
+    }
+
+    #[inline]
+    fn vertex(&self, index: usize) -> Option<Vec3> {
+        self.vertices.get(index).copied()
+    }
+}
+
+/// Borrowed vertices `R v + o` of a polytope whose topology was built on `v`, with `R` given so
+/// the start table can be used in the construction frame.
+#[derive(Debug, Clone, Copy)]
+pub struct HullView<'a> {
+    /// Moved vertices, in construction order.
+    pub vertices: &'a [Vec3],
+    /// The construction-frame topology.
+    pub topology: &'a HullTopology,
+    /// The rotation that moved them.
+    pub rotation: &'a crate::Mat3,
+}
+
+impl SupportMap for HullView<'_> {
+    #[inline]
+    fn support(&self, dir: &Vec3) -> (Vec3, usize) {
+        let local = self.rotation.tr_mul(dir);
+        let i = self.topology.climb(self.vertices, dir, &local);
+        (self.vertices[i], i)
+    }
+
+    #[inline]
+    fn vertex(&self, index: usize) -> Option<Vec3> {
+        self.vertices.get(index).copied()
+    }
+}
+
+/// Triangular faces (outward, counter-clockwise) of the convex hull of `p`, by incremental
+/// insertion; `None` for degenerate input or an inconsistent result.
+fn incremental_hull(p: &[Vec3]) -> Option<Vec<[u32; 3]>> {
+    let n = p.len();
+    if n < 4 || n > u32::MAX as usize || p.iter().any(|v| !v.iter().all(|c| c.is_finite())) {
+        return None;
+    }
+    let scale = p.iter().map(|v| v.amax()).fold(0.0, f64::max).max(1e-300);
+    let eps = 1e-10 * scale;
+    // Initial tetrahedron from extreme points, so it is as well-conditioned as the set allows.
+    let i0 = 0;
+    let i1 = (0..n).max_by(|&a, &b| {
+        (p[a] - p[i0])
+            .norm_squared()
+            .total_cmp(&(p[b] - p[i0]).norm_squared())
+    })?;
+    let axis = p[i1] - p[i0];
+    if axis.norm() <= eps {
+        return None;
+    }
+    let i2 = (0..n).max_by(|&a, &b| {
+        axis.cross(&(p[a] - p[i0]))
+            .norm_squared()
+            .total_cmp(&axis.cross(&(p[b] - p[i0])).norm_squared())
+    })?;
+    let normal = axis.cross(&(p[i2] - p[i0]));
+    if normal.norm() <= eps * axis.norm() {
+        return None;
+    }
+    let nn = normal.normalize();
+    let i3 = (0..n).max_by(|&a, &b| {
+        nn.dot(&(p[a] - p[i0]))
+            .abs()
+            .total_cmp(&nn.dot(&(p[b] - p[i0])).abs())
+    })?;
+    if nn.dot(&(p[i3] - p[i0])).abs() <= eps {
+        return None;
+    }
+
+    struct F {
+        v: [u32; 3],
+        n: Vec3,
+        d: f64,
+    }
+    let face = |a: u32, b: u32, c: u32| -> Option<F> {
+        let (pa, pb, pc) = (p[a as usize], p[b as usize], p[c as usize]);
+        let n = (pb - pa).cross(&(pc - pa));
+        let len = n.norm();
+        // Also refuses NaN.
+        if len.is_nan() || len <= 0.0 {
+            return None;
+        }
+        let n = n / len;
+        Some(F {
+            v: [a, b, c],
+            n,
+            d: n.dot(&pa),
+        })
+    };
+    let centroid = (p[i0] + p[i1] + p[i2] + p[i3]) * 0.25;
+    let tet = [i0, i1, i2, i3].map(|i| i as u32);
+    let mut faces: Vec<F> = Vec::new();
+    for (a, b, c) in [(0, 1, 2), (0, 3, 1), (0, 2, 3), (1, 3, 2)] {
+        let (a, b, c) = (tet[a], tet[b], tet[c]);
+        let mut f = face(a, b, c)?;
+        if f.n.dot(&centroid) - f.d > 0.0 {
+            f = face(a, c, b)?;
+        }
+        faces.push(f);
+    }
+    let mut edges: Vec<(u32, u32)> = Vec::new();
+    for (i, pi) in p.iter().enumerate() {
+        if tet.contains(&(i as u32)) {
+            continue;
+        }
+        edges.clear();
+        let mut seen = false;
+        let mut k = 0;
+        while k < faces.len() {
+            if faces[k].n.dot(pi) - faces[k].d > eps {
+                seen = true;
+                let v = faces[k].v;
+                for e in 0..3 {
+                    let (a, b) = (v[e], v[(e + 1) % 3]);
+                    if let Some(j) = edges.iter().position(|&x| x == (b, a)) {
+                        edges.swap_remove(j);
+                    } else {
+                        edges.push((a, b));
+                    }
+                }
+                faces.swap_remove(k);
+            } else {
+                k += 1;
+            }
+        }
+        if !seen {
+            continue;
+        }
+        for &(a, b) in &edges {
+            faces.push(face(a, b, i as u32)?);
+        }
+    }
+    // Every point must be inside (to tolerance) the final hull, and the hull closed.
+    for f in &faces {
+        if p.iter().any(|v| f.n.dot(v) - f.d > 2.0 * eps) {
+            return None;
+        }
+    }
+    Some(faces.into_iter().map(|f| f.v).collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn climb_matches_brute_force_on_a_random_hull() {
+        // Points on an ellipsoid, as the reference data's hull classes.
+        let mut s = 12345u64;
+        let mut u = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let pts: Vec<Vec3> = (0..200)
+            .map(|_| {
+                let (z, t) = (2.0 * u() - 1.0, std::f64::consts::TAU * u());
+                let r = (1.0 - z * z).sqrt();
+                Vec3::new(0.2 * r * t.cos(), 0.1 * r * t.sin(), 0.05 * z)
+            })
+            .collect();
+        let hull = ConvexHull::new(pts.clone()).expect("hull");
+        for _ in 0..2000 {
+            let d = Vec3::new(u() - 0.5, u() - 0.5, u() - 0.5);
+            let (h, _) = hull.support(&d);
+            let (b, _) = pts[..].support(&d);
+            assert!((h.dot(&d) - b.dot(&d)).abs() <= 1e-15, "{d:?}");
+        }
+    }
+
+    #[test]
+    fn flat_sets_are_refused() {
+        let square = [
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+            Vec3::new(1.0, 1.0, 0.0),
+        ];
+        assert!(HullTopology::new(&square).is_none());
+    }
+}
