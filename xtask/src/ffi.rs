@@ -169,19 +169,25 @@ pub fn build() -> Result<(), String> {
     util::cargo(&["build", "--release", "--lib", "-p", "dual-arm-guard"])?;
     let version = package_version(&dirs.root)?;
     let native = native_static_libs(&dirs)?;
-    let common = format!(
-        "prefix={}\nincludedir=${{prefix}}/include\nlibdir={}\n\n\
-         Description: Real-time mutual collision guard for two PUMA 560 arms (C ABI)\n\
-         Version: {version}\nCflags: -I${{includedir}}\n",
-        dirs.root.display(),
-        dirs.release.display()
-    );
-    let shared = format!(
-        "{common}Name: dual_arm_guard\nLibs: -L${{libdir}} -ldual_arm_guard\nLibs.private: {native}\n"
+    let pc = |name: &str, libs: &str, private: &str| {
+        format!(
+            "prefix={}\nincludedir=${{prefix}}/include\nlibdir={}\n\nName: {name}\n\
+             Description: Real-time mutual collision guard for two PUMA 560 arms (C ABI)\n\
+             Version: {version}\nCflags: -I${{includedir}}\nLibs: {libs}\n{private}",
+            dirs.root.display(),
+            dirs.release.display()
+        )
+    };
+    let shared = pc(
+        "dual_arm_guard",
+        "-L${libdir} -ldual_arm_guard",
+        &format!("Libs.private: {native}\n"),
     );
     // The .a is named by path: with -l the linker would pick the .so lying next to it.
-    let fixed = format!(
-        "{common}Name: dual_arm_guard-static\nLibs: ${{libdir}}/libdual_arm_guard.a {native}\n"
+    let fixed = pc(
+        "dual_arm_guard-static",
+        &format!("${{libdir}}/libdual_arm_guard.a {native}"),
+        "",
     );
     std::fs::create_dir_all(&dirs.pkgconfig)
         .map_err(|e| format!("{}: {e}", dirs.pkgconfig.display()))?;
