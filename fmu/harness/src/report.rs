@@ -1,0 +1,277 @@
+//! What a run is judged on: the summary numbers, the CSV and the printed table.
+
+use crate::sim::Trace;
+use dual_arm_guard::robot::puma560::DOF;
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::Path;
+
+/// Hysteresis of the oscillation counter (m): a minimum counts once the distance has risen this
+/// far above it. Integration noise in `d` is orders of magnitude below it; a real rebound of the
+/// arm is not.
+pub const MINIMUM_HYSTERESIS: f64 = 1e-3;
+
+/// Local minima of `x(t)` below `below`, with hysteresis `h`, as `(index, value)`.
+///
+/// A minimum is the lowest value between the signal's fall by more than `h` from a running
+/// maximum (or the start) and its next rise by more than `h` from that lowest value. A run that
+/// ends while falling, or at its lowest point (a contact held to the end), ends at a minimum
+/// too. Plateaus count once, at their first sample.
+pub fn local_minima(x: &[f64], below: f64, h: f64) -> Vec<(usize, f64)> {
+    let mut out = Vec::new();
+    let Some(&first) = x.first() else {
+        return out;
+    };
+    let (mut lo, mut lo_i, mut hi) = (first, 0, first);
+    let mut falling = true;
+    for (i, &v) in x.iter().enumerate() {
+        if falling {
+            if v < lo {
+                lo = v;
+                lo_i = i;
+            } else if v > lo + h {
+                if lo < below {
+                    out.push((lo_i, lo));
+                }
+                falling = false;
+                hi = v;
+            }
+        } else if v > hi {
+            hi = v;
+        } else if v < hi - h {
+            falling = true;
+            lo = v;
+            lo_i = i;
+        }
+    }
+    if falling && lo < below {
+        out.push((lo_i, lo));
+    }
+    out
+}
+
+/// The numbers of one run's summary.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Summary {
+    /// Run name.
+    pub name: String,
+    /// Whether `Δτ` was applied.
+    pub guarded: bool,
+    /// Smallest monitored distance (m) and when (s).
+    pub min_distance: f64,
+    /// Time of [`Summary::min_distance`] (s).
+    pub min_time: f64,
+    /// Whether the arms touched at any step.
+    pub collision: bool,
+    /// Links `(arm 1, arm 2)` at the first contact, or at the minimum distance.
+    pub links: (u8, u8),
+    /// Time of the first contact (s).
+    pub first_contact: Option<f64>,
+    /// Local minima of the distance below `d0` (with [`MINIMUM_HYSTERESIS`]).
+    pub oscillations: usize,
+    /// Largest tracking error of any joint of either arm at the end of the run (rad).
+    pub final_error: f64,
+    /// Largest repulsion the guard produced (N).
+    pub max_force: f64,
+    /// Mean and largest wall time of one guard call (s).
+    pub guard_mean: f64,
+    /// See [`Summary::guard_mean`].
+    pub guard_max: f64,
+    /// Communication step (s).
+    pub comm_step: f64,
+    /// Joints beyond their limits at any time, per arm (bit `i` for joint `i + 1`).
+    pub limit_mask: [u8; 2],
+}
+
+impl Summary {
+    /// Summarises a trace.
+    pub fn of(trace: &Trace) -> Self {
+        let sc = &trace.scenario;
+        let r = &trace.records;
+        let d: Vec<f64> = r.iter().map(|x| x.d_true).collect();
+        let (imin, dmin) = d
+            .iter()
+            .copied()
+            .enumerate()
+            .fold(
+                (0, f64::INFINITY),
+                |acc, (i, v)| if v < acc.1 { (i, v) } else { acc },
+            );
+        let first = r.iter().find(|x| x.contact);
+        let last = r.last().expect("a run has at least one record");
+        let final_error = (0..2)
+            .flat_map(|a| (0..DOF).map(move |j| (a, j)))
+            .map(|(a, j)| (last.q[a][j] - last.qd[a][j]).abs())
+            .fold(0.0, f64::max);
+        let n = trace.guard_times.len().max(1) as f64;
+        Summary {
+            name: sc.name.clone(),
+            guarded: sc.guard.apply,
+            min_distance: dmin,
+            min_time: r[imin].t,
+            collision: first.is_some(),
+            links: first.map_or(r[imin].links, |x| x.links),
+            first_contact: first.map(|x| x.t),
+            oscillations: local_minima(&d, sc.guard.d0, MINIMUM_HYSTERESIS).len(),
+            final_error,
+            max_force: r.iter().map(|x| x.guard.force).fold(0.0, f64::max),
+            guard_mean: trace.guard_times.iter().sum::<f64>() / n,
+            guard_max: trace.guard_times.iter().copied().fold(0.0, f64::max),
+            comm_step: sc.steps_per_sample() as f64 * sc.dt,
+            limit_mask: trace.limit_mask,
+        }
+    }
+}
+
+/// The printed table of several runs.
+pub fn table(rows: &[Summary]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{:<16} {:>5} {:>6} {:>9} {:>7} {:>9} {:>7} {:>5} {:>9} {:>8} {:>9} {:>9} {:>6}",
+        "run",
+        "guard",
+        "comm",
+        "d_min[mm]",
+        "at[s]",
+        "collision",
+        "links",
+        "osc",
+        "err[deg]",
+        "F_max[N]",
+        "step[us]",
+        "max[us]",
+        "limits"
+    );
+    for r in rows {
+        let collision = match r.first_contact {
+            Some(t) => format!("yes@{t:.2}"),
+            None => "no".into(),
+        };
+        let limits = if r.limit_mask == [0, 0] {
+            "ok".to_string()
+        } else {
+            format!("{:06b}/{:06b}", r.limit_mask[0], r.limit_mask[1])
+        };
+        let _ = writeln!(
+            s,
+            "{:<16} {:>5} {:>4}ms {:>9.1} {:>7.3} {:>9} {:>3}-{:<3} {:>5} {:>9.2} {:>8.1} {:>9.1} {:>9.1} {:>6}",
+            r.name,
+            if r.guarded { "on" } else { "off" },
+            (r.comm_step * 1e3).round(),
+            r.min_distance * 1e3,
+            r.min_time,
+            collision,
+            r.links.0,
+            r.links.1,
+            r.oscillations,
+            r.final_error.to_degrees(),
+            r.max_force,
+            r.guard_mean * 1e6,
+            r.guard_max * 1e6,
+            limits,
+        );
+    }
+    s
+}
+
+/// Writes a run's CSV: one row per integration step.
+///
+/// Columns: `t`; for arm `a` in 1, 2: `q{a}_{j}`, `dq{a}_{j}`, `qd{a}_{j}`, `tau_cmd{a}_{j}`,
+/// `dtau{a}_{j}` (j = 1..6; rad, rad/s, N·m); then the guard's `d`, `link1`, `link2`, `force`,
+/// `collision`, `sampled` (1 where the guard was called with this row's q, dq), `applied` (1 if
+/// `Δτ` enters the plant), and the monitor's `d_true`, `contact`. `dtau` is the guard's output
+/// held since its last sample, so with `applied = 0` it is what the guard *would* have added.
+pub fn write_csv(trace: &Trace, path: &Path) -> Result<(), String> {
+    let f = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut w = std::io::BufWriter::new(f);
+    let mut head = String::from("t");
+    for a in 1..=2 {
+        for name in ["q", "dq", "qd", "tau_cmd", "dtau"] {
+            for j in 1..=DOF {
+                let _ = write!(head, ",{name}{a}_{j}");
+            }
+        }
+    }
+    head.push_str(",d,link1,link2,force,collision,sampled,applied,d_true,contact");
+    let io = |e: std::io::Error| format!("{}: {e}", path.display());
+    writeln!(w, "{head}").map_err(io)?;
+    let applied = trace.scenario.guard.apply as u8;
+    let mut line = String::with_capacity(1600);
+    for r in &trace.records {
+        line.clear();
+        let _ = write!(line, "{}", r.t);
+        for a in 0..2 {
+            let dtau = if a == 0 { r.guard.dtau1 } else { r.guard.dtau2 };
+            for v in [r.q[a], r.dq[a], r.qd[a], r.tau_cmd[a], dtau] {
+                for x in v {
+                    let _ = write!(line, ",{x:e}");
+                }
+            }
+        }
+        let g = &r.guard;
+        let _ = write!(
+            line,
+            ",{:e},{},{},{:e},{},{},{},{:e},{}",
+            g.distance,
+            g.link1,
+            g.link2,
+            g.force,
+            g.collision as u8,
+            r.sampled as u8,
+            applied,
+            r.d_true,
+            r.contact as u8
+        );
+        writeln!(w, "{line}").map_err(io)?;
+    }
+    w.flush().map_err(io)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn damped(n: usize, cycles: f64, decay: f64) -> Vec<f64> {
+        (0..n)
+            .map(|i| {
+                let t = i as f64 / n as f64;
+                0.1 + 0.05 * (-decay * t).exp() * (2.0 * std::f64::consts::PI * cycles * t).cos()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn counts_each_dip_of_a_ringing_signal_once() {
+        // Starts at a maximum: 4 full cycles give 4 minima, all below 0.2.
+        let x = damped(4000, 4.0, 0.5);
+        assert_eq!(local_minima(&x, 0.2, 1e-3).len(), 4);
+        // Only those below the threshold count.
+        assert_eq!(local_minima(&x, 0.0, 1e-3).len(), 0);
+    }
+
+    #[test]
+    fn ignores_noise_smaller_than_the_hysteresis() {
+        let x: Vec<f64> = damped(4000, 1.0, 0.0)
+            .iter()
+            .enumerate()
+            .map(|(i, v)| v + 2e-4 * if i % 2 == 0 { 1.0 } else { -1.0 })
+            .collect();
+        assert_eq!(local_minima(&x, 0.2, 1e-3).len(), 1);
+    }
+
+    #[test]
+    fn a_single_dip_and_a_fall_to_contact_are_one_minimum_each() {
+        let dip: Vec<f64> = (0..1000)
+            .map(|i| 0.05 + ((i as f64 - 500.0) / 500.0).powi(2) * 0.2)
+            .collect();
+        assert_eq!(local_minima(&dip, 0.2, 1e-3), vec![(500, 0.05)]);
+        let fall: Vec<f64> = (0..1000)
+            .map(|i| (0.3 - i as f64 * 1e-3).max(0.0))
+            .collect();
+        let m = local_minima(&fall, 0.2, 1e-3);
+        assert_eq!(m, vec![(300, 0.0)]);
+        let flat = vec![0.1; 100];
+        assert_eq!(local_minima(&flat, 0.2, 1e-3).len(), 1);
+    }
+}
