@@ -5,6 +5,9 @@ use crate::GuardBackend;
 use dual_arm_guard::guard::GuardConfig;
 use std::path::PathBuf;
 
+/// Whether this build can load FMUs (false until the `fmi`-crate loader is part of it).
+pub const FMU_AVAILABLE: bool = false;
+
 /// The guard implementation to load.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum BackendKind {

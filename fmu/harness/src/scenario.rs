@@ -14,7 +14,7 @@
 //!
 //! | field | meaning |
 //! | --- | --- |
-//! | `name`, `group`, `title` | identifiers: the CSV is `<name>.csv`; runs of one group share plots |
+//! | `name`, `group`, `title` | identifiers: the CSV is `<name>.csv`; `group` (a string or a list) names the charts a run is drawn on |
 //! | `duration`, `dt` | simulated time and integration step (s) |
 //! | `arm1_deg`, `arm2_deg` | each arm's initial (and held) joint angles |
 //! | `motions` | list of `{arm: 1|2, joint: 1..6, from_deg, to_deg, start, end, profile}` |
@@ -119,8 +119,8 @@ pub struct GuardParams {
 pub struct Scenario {
     /// Identifier, used for file names.
     pub name: String,
-    /// Runs of one group are drawn on shared charts.
-    pub group: String,
+    /// Chart groups: runs of one group are drawn on shared charts.
+    pub groups: Vec<String>,
     /// Human-readable description.
     pub title: String,
     /// Simulated time (s).
@@ -342,11 +342,19 @@ fn from_value(v: &Value) -> Result<Scenario, String> {
         return Err("guard.comm_step must be a whole number of integration steps".into());
     }
     let sc = Scenario {
-        group: v
-            .get("group")
-            .and_then(Value::as_str)
-            .unwrap_or(&name)
-            .to_string(),
+        groups: match v.get("group") {
+            None => vec![name.clone()],
+            Some(Value::String(g)) => vec![g.clone()],
+            Some(Value::Array(a)) => a
+                .iter()
+                .map(|g| {
+                    g.as_str()
+                        .map(str::to_string)
+                        .ok_or("'group' entries must be strings")
+                })
+                .collect::<Result<_, _>>()?,
+            Some(_) => return Err("'group' must be a string or an array of strings".into()),
+        },
         title: v
             .get("title")
             .and_then(Value::as_str)
