@@ -72,13 +72,16 @@ pub fn all(traces: &[Trace], out: &Path) -> Result<Vec<PathBuf>, String> {
     Ok(files)
 }
 
+/// One line of a chart: legend, points, colour, dashed.
+type Series = (String, Vec<(f64, f64)>, RGBColor, bool);
+
 fn line_chart(
     path: &Path,
     title: &str,
     y_desc: &str,
     x_max: f64,
     y: (f64, f64),
-    series: &[(String, Vec<(f64, f64)>, RGBColor, bool)],
+    series: &[Series],
 ) -> Result<(), String> {
     let root = BitMapBackend::new(path, (1000, 600)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;

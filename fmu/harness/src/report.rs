@@ -75,6 +75,9 @@ pub struct Summary {
     pub max_force: f64,
     /// Mean and largest wall time of one guard call (s).
     pub guard_mean: f64,
+    /// 99th percentile of the guard call's wall time (s): the largest single call mostly
+    /// measures the shared machine's scheduler, not the guard.
+    pub guard_p99: f64,
     /// See [`Summary::guard_mean`].
     pub guard_max: f64,
     /// Communication step (s).
@@ -116,6 +119,13 @@ impl Summary {
             final_error,
             max_force: r.iter().map(|x| x.guard.force).fold(0.0, f64::max),
             guard_mean: trace.guard_times.iter().sum::<f64>() / n,
+            guard_p99: {
+                let mut v = trace.guard_times.clone();
+                v.sort_by(f64::total_cmp);
+                v.get((v.len() * 99 / 100).min(v.len().saturating_sub(1)))
+                    .copied()
+                    .unwrap_or(0.0)
+            },
             guard_max: trace.guard_times.iter().copied().fold(0.0, f64::max),
             comm_step: sc.steps_per_sample() as f64 * sc.dt,
             limit_mask: trace.limit_mask,
@@ -128,7 +138,7 @@ pub fn table(rows: &[Summary]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{:<16} {:>5} {:>6} {:>9} {:>7} {:>9} {:>7} {:>5} {:>9} {:>8} {:>9} {:>9} {:>6}",
+        "{:<17} {:>5} {:>6} {:>9} {:>7} {:>9} {:>7} {:>5} {:>9} {:>8} {:>9} {:>8} {:>8} {:>6}",
         "run",
         "guard",
         "comm",
@@ -140,6 +150,7 @@ pub fn table(rows: &[Summary]) -> String {
         "err[deg]",
         "F_max[N]",
         "step[us]",
+        "p99[us]",
         "max[us]",
         "limits"
     );
@@ -155,7 +166,7 @@ pub fn table(rows: &[Summary]) -> String {
         };
         let _ = writeln!(
             s,
-            "{:<16} {:>5} {:>4}ms {:>9.1} {:>7.3} {:>9} {:>3}-{:<3} {:>5} {:>9.2} {:>8.1} {:>9.1} {:>9.1} {:>6}",
+            "{:<17} {:>5} {:>4}ms {:>9.1} {:>7.3} {:>9} {:>3}-{:<3} {:>5} {:>9.2} {:>8.1} {:>9.1} {:>8.1} {:>8.1} {:>6}",
             r.name,
             if r.guarded { "on" } else { "off" },
             (r.comm_step * 1e3).round(),
@@ -168,6 +179,7 @@ pub fn table(rows: &[Summary]) -> String {
             r.final_error.to_degrees(),
             r.max_force,
             r.guard_mean * 1e6,
+            r.guard_p99 * 1e6,
             r.guard_max * 1e6,
             limits,
         );

@@ -89,7 +89,7 @@ fn run(args: &[String]) -> Result<(), String> {
     text.push_str(
         "\ncomm: guard communication step; d_min: smallest monitored distance; links: arm-1 link - arm-2 link \
          at first contact (else at d_min); osc: local minima of d below d0 (1 mm hysteresis); err: largest \
-         |q - q_plan| of any joint at the end; step: mean wall time of one guard call.\n",
+         |q - q_plan| of any joint at the end; step/p99/max: mean, 99th percentile and largest wall time of one guard call.\n",
     );
     text.push_str("\nfiles:\n");
     for t in &traces {
