@@ -1,0 +1,845 @@
+//! The 34 exported FMI 2.0 co-simulation functions (25 common, 9 co-simulation).
+//!
+//! Every function with an instance goes through [`with_instance`], the one place that checks
+//! the handle, the state machine, catches panics, logs refusals and moves the instance to the
+//! `Error` state when a call returns `fmi2Error`.
+
+#![allow(non_snake_case)]
+
+use super::instance::{Instance, Refusal, Snapshot};
+use super::logging::{send, Cat, Logger};
+use super::state_machine::{Call, Phase};
+use super::types::*;
+use super::variables::guid;
+use std::any::Any;
+use std::ffi::{c_char, CStr};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+fn panic_message(p: &Box<dyn Any + Send>) -> &str {
+    p.downcast_ref::<&str>()
+        .copied()
+        .or_else(|| p.downcast_ref::<String>().map(String::as_str))
+        .unwrap_or("(no message)")
+}
+
+/// Runs `body` on the instance behind `c` if `call` is allowed in its state, and turns the
+/// outcome into a status: a [`Refusal`] is logged (category by status) and an `fmi2Error`
+/// moves the instance to `Error`; a panic is caught, logged and reported as `fmi2Error`.
+/// An illegal call sequence is refused with `fmi2Error` but leaves the state as it was:
+/// the call did nothing, so nothing needs recovering.
+pub(crate) fn with_instance(
+    c: fmi2Component,
+    name: &str,
+    call: Call,
+    body: impl FnOnce(&mut Instance) -> Result<fmi2Status, Refusal>,
+) -> fmi2Status {
+    if c.is_null() {
+        return fmi2Status::fmi2Error;
+    }
+    // SAFETY: a non-null component is one `fmi2Instantiate` returned and `fmi2FreeInstance`
+    // has not freed (the standard forbids anything else); the master calls one instance from
+    // one thread at a time.
+    let inst = unsafe { &mut *(c as *mut Instance) };
+    if !call.allowed_in(inst.phase) {
+        inst.log.log(
+            fmi2Status::fmi2Error,
+            Cat::Error,
+            &format!("{name}: illegal call sequence (the instance is in state {:?})", inst.phase),
+        );
+        return fmi2Status::fmi2Error;
+    }
+    let outcome = catch_unwind(AssertUnwindSafe(|| body(&mut *inst)));
+    let status = match outcome {
+        Ok(Ok(status)) => status,
+        Ok(Err(refusal)) => {
+            let cat = if refusal.status == fmi2Status::fmi2Discard {
+                Cat::Discard
+            } else {
+                Cat::Error
+            };
+            inst.log.log(refusal.status, cat, &refusal.message);
+            refusal.status
+        }
+        Err(p) => {
+            inst.log.log(
+                fmi2Status::fmi2Error,
+                Cat::Error,
+                &format!("{name}: internal error (panic: {})", panic_message(&p)),
+            );
+            fmi2Status::fmi2Error
+        }
+    };
+    match status {
+        fmi2Status::fmi2Error => inst.phase = Phase::Error,
+        fmi2Status::fmi2Fatal => inst.phase = Phase::Fatal,
+        _ => {}
+    }
+    status
+}
+
+fn ok(_: ()) -> fmi2Status {
+    fmi2Status::fmi2OK
+}
+
+/// A slice from a C array, refusing a NULL pointer when `n > 0`.
+///
+/// # Safety
+/// A non-null `p` must point to `n` valid elements that outlive the call.
+unsafe fn slice<'a, T>(p: *const T, n: usize, function: &str, arg: &str) -> Result<&'a [T], Refusal> {
+    if n == 0 {
+        return Ok(&[]);
+    }
+    if p.is_null() {
+        return Err(Refusal::error(format!("{function}: {arg} is NULL")));
+    }
+    // SAFETY: the caller's contract.
+    Ok(unsafe { std::slice::from_raw_parts(p, n) })
+}
+
+/// The mutable counterpart of [`slice`].
+///
+/// # Safety
+/// As for [`slice`].
+unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, function: &str, arg: &str) -> Result<&'a mut [T], Refusal> {
+    if n == 0 {
+        return Ok(&mut []);
+    }
+    if p.is_null() {
+        return Err(Refusal::error(format!("{function}: {arg} is NULL")));
+    }
+    // SAFETY: the caller's contract.
+    Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
+}
+
+fn trace(inst: &Instance, message: impl FnOnce() -> String) {
+    if inst.log.wants(fmi2Status::fmi2OK, Cat::FmiCall) {
+        inst.log.log(fmi2Status::fmi2OK, Cat::FmiCall, &message());
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Inquiry, instantiation, logging
+// ---------------------------------------------------------------------------------------------
+
+/// `fmi2GetTypesPlatform`.
+#[no_mangle]
+pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
+    TYPES_PLATFORM.as_ptr()
+}
+
+/// `fmi2GetVersion`.
+#[no_mangle]
+pub extern "C" fn fmi2GetVersion() -> *const c_char {
+    VERSION.as_ptr()
+}
+
+/// Checks the arguments of `fmi2Instantiate` and builds the instance.
+///
+/// # Safety
+/// Pointers as `fmi2Instantiate` requires.
+unsafe fn instantiate(
+    instance_name: fmi2String,
+    fmu_type: fmi2Type,
+    fmu_guid: fmi2String,
+    functions: *const fmi2CallbackFunctions,
+    logging_on: fmi2Boolean,
+) -> Result<Box<Instance>, String> {
+    if functions.is_null() {
+        return Err(String::new());
+    }
+    // SAFETY: non-null and, by the standard, a valid callback structure.
+    let callbacks = unsafe { *functions };
+    let fail = |name: &CStr, msg: String| {
+        send(&callbacks, name, fmi2Status::fmi2Error, Cat::Error, &msg);
+        msg
+    };
+    if instance_name.is_null() || unsafe { *instance_name } == 0 {
+        return Err(fail(c"", "fmi2Instantiate: instanceName must be a non-empty string".into()));
+    }
+    // SAFETY: non-null NUL-terminated string by the standard.
+    let name = unsafe { CStr::from_ptr(instance_name) }.to_owned();
+    if fmu_type != FMI2_CO_SIMULATION {
+        return Err(fail(
+            &name,
+            format!(
+                "fmi2Instantiate: fmuType = {fmu_type}: this FMU supports co-simulation \
+                 (fmi2CoSimulation = {FMI2_CO_SIMULATION}) only"
+            ),
+        ));
+    }
+    if fmu_guid.is_null() {
+        return Err(fail(&name, "fmi2Instantiate: fmuGUID is NULL".into()));
+    }
+    // SAFETY: non-null NUL-terminated string by the standard.
+    let given = unsafe { CStr::from_ptr(fmu_guid) }.to_string_lossy();
+    if given != guid() {
+        return Err(fail(
+            &name,
+            format!(
+                "fmi2Instantiate: fmuGUID = {given} does not match this binary's {}: the \
+                 modelDescription.xml belongs to another build",
+                guid()
+            ),
+        ));
+    }
+    let inst = Instance::new(Logger::new(callbacks, name, logging_on != FMI2_FALSE));
+    trace(&inst, || format!("fmi2Instantiate(loggingOn = {logging_on})"));
+    Ok(Box::new(inst))
+}
+
+/// `fmi2Instantiate`: NULL (with a log line when a logger is given) for a NULL callback
+/// structure, an empty name, model exchange, or a GUID of another variable table.
+///
+/// # Safety
+/// String arguments are NULL or NUL-terminated; `functions` is NULL or a valid structure.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2Instantiate(
+    instanceName: fmi2String,
+    fmuType: fmi2Type,
+    fmuGUID: fmi2String,
+    _fmuResourceLocation: fmi2String,
+    functions: *const fmi2CallbackFunctions,
+    _visible: fmi2Boolean,
+    loggingOn: fmi2Boolean,
+) -> fmi2Component {
+    let made = catch_unwind(|| unsafe {
+        instantiate(instanceName, fmuType, fmuGUID, functions, loggingOn)
+    });
+    match made {
+        Ok(Ok(inst)) => Box::into_raw(inst) as fmi2Component,
+        _ => std::ptr::null_mut(),
+    }
+}
+
+/// `fmi2FreeInstance`.
+///
+/// # Safety
+/// `c` is NULL or a live instance, not used afterwards.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
+    if c.is_null() {
+        return;
+    }
+    // SAFETY: `c` came from `Box::into_raw` in `fmi2Instantiate`.
+    let inst = unsafe { Box::from_raw(c as *mut Instance) };
+    let _ = catch_unwind(AssertUnwindSafe(move || {
+        trace(&inst, || "fmi2FreeInstance".into());
+        drop(inst);
+    }));
+}
+
+/// `fmi2SetDebugLogging`: `fmi2Error` for an unknown category (nothing changed then).
+///
+/// # Safety
+/// `categories` points to `nCategories` NUL-terminated strings.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetDebugLogging(
+    c: fmi2Component,
+    loggingOn: fmi2Boolean,
+    nCategories: usize,
+    categories: *const fmi2String,
+) -> fmi2Status {
+    const F: &str = "fmi2SetDebugLogging";
+    with_instance(c, F, Call::SetDebugLogging, |inst| {
+        let ptrs = unsafe { slice(categories, nCategories, F, "categories[]") }?;
+        let mut names = Vec::with_capacity(ptrs.len());
+        for &p in ptrs {
+            if p.is_null() {
+                return Err(Refusal::error(format!("{F}: a category is NULL")));
+            }
+            // SAFETY: non-null NUL-terminated string by the standard.
+            names.push(unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned());
+        }
+        let names: Vec<&str> = names.iter().map(String::as_str).collect();
+        inst.log
+            .set_debug_logging(loggingOn != FMI2_FALSE, &names)
+            .map_err(|n| Refusal::error(format!("{F}: unknown log category '{n}'")))?;
+        trace(inst, || format!("{F}(loggingOn = {loggingOn}, categories = {names:?})"));
+        Ok(fmi2Status::fmi2OK)
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
+// Initialization, termination, reset
+// ---------------------------------------------------------------------------------------------
+
+/// `fmi2SetupExperiment`: tolerance and stop time are accepted and not used.
+#[no_mangle]
+pub extern "C" fn fmi2SetupExperiment(
+    c: fmi2Component,
+    _toleranceDefined: fmi2Boolean,
+    _tolerance: fmi2Real,
+    startTime: fmi2Real,
+    _stopTimeDefined: fmi2Boolean,
+    _stopTime: fmi2Real,
+) -> fmi2Status {
+    with_instance(c, "fmi2SetupExperiment", Call::SetupExperiment, |inst| {
+        trace(inst, || format!("fmi2SetupExperiment(startTime = {startTime})"));
+        inst.setup_experiment(startTime).map(ok)
+    })
+}
+
+/// `fmi2EnterInitializationMode`.
+#[no_mangle]
+pub extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
+    with_instance(c, "fmi2EnterInitializationMode", Call::EnterInitializationMode, |inst| {
+        trace(inst, || "fmi2EnterInitializationMode".into());
+        inst.enter_initialization();
+        Ok(fmi2Status::fmi2OK)
+    })
+}
+
+/// `fmi2ExitInitializationMode`: applies the parameters (`fmi2Error` naming the one at fault
+/// if the guard refuses them) and computes the outputs for the start inputs.
+#[no_mangle]
+pub extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
+    with_instance(c, "fmi2ExitInitializationMode", Call::ExitInitializationMode, |inst| {
+        trace(inst, || "fmi2ExitInitializationMode".into());
+        inst.exit_initialization()
+            .map_err(|r| Refusal { message: format!("fmi2ExitInitializationMode: {}", r.message), ..r })
+            .map(ok)
+    })
+}
+
+/// `fmi2Terminate`.
+#[no_mangle]
+pub extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
+    with_instance(c, "fmi2Terminate", Call::Terminate, |inst| {
+        trace(inst, || "fmi2Terminate".into());
+        inst.terminate();
+        Ok(fmi2Status::fmi2OK)
+    })
+}
+
+/// `fmi2Reset`.
+#[no_mangle]
+pub extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
+    with_instance(c, "fmi2Reset", Call::Reset, |inst| {
+        trace(inst, || "fmi2Reset".into());
+        inst.reset();
+        Ok(fmi2Status::fmi2OK)
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
+// Getting and setting variables
+// ---------------------------------------------------------------------------------------------
+
+/// `fmi2GetReal`.
+///
+/// # Safety
+/// `vr` and `value` point to `nvr` elements.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetReal(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Real,
+) -> fmi2Status {
+    const F: &str = "fmi2GetReal";
+    with_instance(c, F, Call::Get, |inst| {
+        let vrs = unsafe { slice(vr, nvr, F, "vr[]") }?;
+        let out = unsafe { slice_mut(value, nvr, F, "value[]") }?;
+        trace(inst, || format!("{F}(vr = {vrs:?})"));
+        inst.get_real(vrs, out).map(ok)
+    })
+}
+
+/// `fmi2GetInteger`.
+///
+/// # Safety
+/// `vr` and `value` point to `nvr` elements.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetInteger(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Integer,
+) -> fmi2Status {
+    const F: &str = "fmi2GetInteger";
+    with_instance(c, F, Call::Get, |inst| {
+        let vrs = unsafe { slice(vr, nvr, F, "vr[]") }?;
+        let out = unsafe { slice_mut(value, nvr, F, "value[]") }?;
+        trace(inst, || format!("{F}(vr = {vrs:?})"));
+        inst.get_integer(vrs, out).map(ok)
+    })
+}
+
+/// `fmi2GetBoolean`.
+///
+/// # Safety
+/// `vr` and `value` point to `nvr` elements.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetBoolean(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
+    const F: &str = "fmi2GetBoolean";
+    with_instance(c, F, Call::Get, |inst| {
+        let vrs = unsafe { slice(vr, nvr, F, "vr[]") }?;
+        let out = unsafe { slice_mut(value, nvr, F, "value[]") }?;
+        trace(inst, || format!("{F}(vr = {vrs:?})"));
+        let mut flags = vec![false; vrs.len()];
+        inst.get_boolean(vrs, &mut flags)?;
+        for (o, f) in out.iter_mut().zip(flags) {
+            *o = if f { FMI2_TRUE } else { FMI2_FALSE };
+        }
+        Ok(fmi2Status::fmi2OK)
+    })
+}
+
+/// `fmi2GetString`: the FMU has no String variables, so any value reference is refused.
+///
+/// # Safety
+/// `vr` and `value` point to `nvr` elements.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetString(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2String,
+) -> fmi2Status {
+    const F: &str = "fmi2GetString";
+    with_instance(c, F, Call::Get, |_| {
+        let vrs = unsafe { slice(vr, nvr, F, "vr[]") }?;
+        unsafe { slice_mut(value, nvr, F, "value[]") }?;
+        no_strings(F, vrs)
+    })
+}
+
+fn no_strings(function: &str, vrs: &[u32]) -> Result<fmi2Status, Refusal> {
+    match vrs.first() {
+        None => Ok(fmi2Status::fmi2OK),
+        Some(vr) => Err(Refusal::error(format!(
+            "{function}: value reference {vr} is not a String variable (this FMU has none)"
+        ))),
+    }
+}
+
+/// `fmi2SetReal`: inputs any time the state machine allows; parameters before
+/// `fmi2ExitInitializationMode`; a non-finite value is refused with `fmi2Error` naming it.
+///
+/// # Safety
+/// `vr` and `value` point to `nvr` elements.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetReal(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Real,
+) -> fmi2Status {
+    const F: &str = "fmi2SetReal";
+    with_instance(c, F, Call::SetReal, |inst| {
+        let vrs = unsafe { slice(vr, nvr, F, "vr[]") }?;
+        let vals = unsafe { slice(value, nvr, F, "value[]") }?;
+        trace(inst, || format!("{F}(vr = {vrs:?}, value = {vals:?})"));
+        inst.set_real(vrs, vals).map(ok)
+    })
+}
+
+/// `fmi2SetInteger`: only `distance_mode`, before `fmi2ExitInitializationMode`.
+///
+/// # Safety
+/// `vr` and `value` point to `nvr` elements.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetInteger(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Integer,
+) -> fmi2Status {
+    const F: &str = "fmi2SetInteger";
+    with_instance(c, F, Call::SetOther, |inst| {
+        let vrs = unsafe { slice(vr, nvr, F, "vr[]") }?;
+        let vals = unsafe { slice(value, nvr, F, "value[]") }?;
+        trace(inst, || format!("{F}(vr = {vrs:?}, value = {vals:?})"));
+        inst.set_integer(vrs, vals).map(ok)
+    })
+}
+
+/// `fmi2SetBoolean`: every Boolean is an output, so any value reference is refused.
+///
+/// # Safety
+/// `vr` and `value` point to `nvr` elements.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetBoolean(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Boolean,
+) -> fmi2Status {
+    const F: &str = "fmi2SetBoolean";
+    with_instance(c, F, Call::SetOther, |inst| {
+        let vrs = unsafe { slice(vr, nvr, F, "vr[]") }?;
+        unsafe { slice(value, nvr, F, "value[]") }?;
+        inst.set_boolean(vrs).map(ok)
+    })
+}
+
+/// `fmi2SetString`: the FMU has no String variables.
+///
+/// # Safety
+/// `vr` and `value` point to `nvr` elements.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetString(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2String,
+) -> fmi2Status {
+    const F: &str = "fmi2SetString";
+    with_instance(c, F, Call::SetOther, |_| {
+        let vrs = unsafe { slice(vr, nvr, F, "vr[]") }?;
+        unsafe { slice(value, nvr, F, "value[]") }?;
+        no_strings(F, vrs)
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
+// FMU state
+// ---------------------------------------------------------------------------------------------
+
+/// The snapshot behind an `fmi2FMUstate`, refusing NULL and dead handles.
+///
+/// # Safety
+/// `s` is NULL or a pointer this FMU handed out.
+unsafe fn snapshot_ref<'a>(s: fmi2FMUstate, function: &str) -> Result<&'a mut Snapshot, Refusal> {
+    if s.is_null() {
+        return Err(Refusal::error(format!("{function}: FMUstate is NULL")));
+    }
+    // SAFETY: the caller's contract.
+    let snap = unsafe { &mut *(s as *mut Snapshot) };
+    if !Instance::is_snapshot(snap) {
+        return Err(Refusal::error(format!(
+            "{function}: FMUstate is not a live state of this FMU"
+        )));
+    }
+    Ok(snap)
+}
+
+/// `fmi2GetFMUstate`: a new state, or the one `*FMUstate` points to overwritten.
+///
+/// # Safety
+/// `FMUstate` points to NULL or to a state of this FMU.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
+    const F: &str = "fmi2GetFMUstate";
+    with_instance(c, F, Call::FmuState, |inst| {
+        if FMUstate.is_null() {
+            return Err(Refusal::error(format!("{F}: FMUstate is NULL")));
+        }
+        trace(inst, || format!("{F}(time = {})", inst.time));
+        let snap = inst.snapshot();
+        // SAFETY: non-null, written by the master's contract.
+        let slot = unsafe { &mut *FMUstate };
+        if slot.is_null() {
+            *slot = Box::into_raw(Box::new(snap)) as fmi2FMUstate;
+        } else {
+            *unsafe { snapshot_ref(*slot, F) }? = snap;
+        }
+        Ok(fmi2Status::fmi2OK)
+    })
+}
+
+/// `fmi2SetFMUstate`: restores time, variables, the guard's memory and the state-machine state.
+///
+/// # Safety
+/// `FMUstate` is a state of this FMU.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
+    const F: &str = "fmi2SetFMUstate";
+    with_instance(c, F, Call::FmuState, |inst| {
+        let snap = *unsafe { snapshot_ref(FMUstate, F) }?;
+        trace(inst, || format!("{F}"));
+        inst.restore(&snap).map(ok)
+    })
+}
+
+/// `fmi2FreeFMUstate`: frees `*FMUstate` and sets it to NULL (NULL is accepted).
+///
+/// # Safety
+/// `FMUstate` points to NULL or to a state of this FMU.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
+    const F: &str = "fmi2FreeFMUstate";
+    with_instance(c, F, Call::FmuState, |inst| {
+        if FMUstate.is_null() {
+            return Err(Refusal::error(format!("{F}: FMUstate is NULL")));
+        }
+        trace(inst, || format!("{F}"));
+        // SAFETY: non-null by the check above.
+        let slot = unsafe { &mut *FMUstate };
+        if slot.is_null() {
+            return Ok(fmi2Status::fmi2OK);
+        }
+        let snap = unsafe { snapshot_ref(*slot, F) }?;
+        Instance::kill_snapshot(snap);
+        // SAFETY: a live snapshot was allocated by `Box::into_raw` in this module.
+        drop(unsafe { Box::from_raw(*slot as *mut Snapshot) });
+        *slot = std::ptr::null_mut();
+        Ok(fmi2Status::fmi2OK)
+    })
+}
+
+/// `fmi2SerializedFMUstateSize`.
+///
+/// # Safety
+/// `FMUstate` is a state of this FMU; `size` is writable.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
+    c: fmi2Component,
+    FMUstate: fmi2FMUstate,
+    size: *mut usize,
+) -> fmi2Status {
+    const F: &str = "fmi2SerializedFMUstateSize";
+    with_instance(c, F, Call::FmuState, |_| {
+        unsafe { snapshot_ref(FMUstate, F) }?;
+        if size.is_null() {
+            return Err(Refusal::error(format!("{F}: size is NULL")));
+        }
+        // SAFETY: non-null and writable by the master's contract.
+        unsafe { *size = Instance::SERIAL_SIZE };
+        Ok(fmi2Status::fmi2OK)
+    })
+}
+
+/// `fmi2SerializeFMUstate`: `fmi2Error` unless `size` is exactly the serialized size.
+///
+/// # Safety
+/// `FMUstate` is a state of this FMU; `serializedState` has `size` writable bytes.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SerializeFMUstate(
+    c: fmi2Component,
+    FMUstate: fmi2FMUstate,
+    serializedState: *mut fmi2Byte,
+    size: usize,
+) -> fmi2Status {
+    const F: &str = "fmi2SerializeFMUstate";
+    with_instance(c, F, Call::FmuState, |_| {
+        let snap = unsafe { snapshot_ref(FMUstate, F) }?;
+        if size != Instance::SERIAL_SIZE {
+            return Err(Refusal::error(format!(
+                "{F}: size = {size} but the serialized state has {} bytes \
+                 (fmi2SerializedFMUstateSize)",
+                Instance::SERIAL_SIZE
+            )));
+        }
+        let out = unsafe { slice_mut(serializedState as *mut u8, size, F, "serializedState") }?;
+        out.copy_from_slice(&Instance::serialize(snap));
+        Ok(fmi2Status::fmi2OK)
+    })
+}
+
+/// `fmi2DeSerializeFMUstate`: a new state, or `*FMUstate` overwritten when it is one.
+///
+/// # Safety
+/// `serializedState` has `size` readable bytes; `FMUstate` points to NULL or a state.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
+    c: fmi2Component,
+    serializedState: *const fmi2Byte,
+    size: usize,
+    FMUstate: *mut fmi2FMUstate,
+) -> fmi2Status {
+    const F: &str = "fmi2DeSerializeFMUstate";
+    with_instance(c, F, Call::FmuState, |_| {
+        if FMUstate.is_null() {
+            return Err(Refusal::error(format!("{F}: FMUstate is NULL")));
+        }
+        let bytes = unsafe { slice(serializedState as *const u8, size, F, "serializedState") }?;
+        let snap = Instance::deserialize(bytes)?;
+        // SAFETY: non-null by the check above.
+        let slot = unsafe { &mut *FMUstate };
+        if slot.is_null() {
+            *slot = Box::into_raw(Box::new(snap)) as fmi2FMUstate;
+        } else {
+            *unsafe { snapshot_ref(*slot, F) }? = snap;
+        }
+        Ok(fmi2Status::fmi2OK)
+    })
+}
+
+/// `fmi2GetDirectionalDerivative`: not provided (`providesDirectionalDerivative="false"`).
+#[no_mangle]
+pub extern "C" fn fmi2GetDirectionalDerivative(
+    c: fmi2Component,
+    _vUnknown_ref: *const fmi2ValueReference,
+    _nUnknown: usize,
+    _vKnown_ref: *const fmi2ValueReference,
+    _nKnown: usize,
+    _dvKnown: *const fmi2Real,
+    _dvUnknown: *mut fmi2Real,
+) -> fmi2Status {
+    with_instance(c, "fmi2GetDirectionalDerivative", Call::GetDirectionalDerivative, |_| {
+        Err(Refusal::error(
+            "fmi2GetDirectionalDerivative: not supported (providesDirectionalDerivative=\"false\")",
+        ))
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
+// Co-simulation
+// ---------------------------------------------------------------------------------------------
+
+/// `fmi2SetRealInputDerivatives`: not supported (`canInterpolateInputs="false"`).
+#[no_mangle]
+pub extern "C" fn fmi2SetRealInputDerivatives(
+    c: fmi2Component,
+    _vr: *const fmi2ValueReference,
+    _nvr: usize,
+    _order: *const fmi2Integer,
+    _value: *const fmi2Real,
+) -> fmi2Status {
+    with_instance(c, "fmi2SetRealInputDerivatives", Call::SetRealInputDerivatives, |_| {
+        Err(Refusal::error(
+            "fmi2SetRealInputDerivatives: not supported (canInterpolateInputs=\"false\")",
+        ))
+    })
+}
+
+/// `fmi2GetRealOutputDerivatives`: not supported (`maxOutputDerivativeOrder="0"`).
+#[no_mangle]
+pub extern "C" fn fmi2GetRealOutputDerivatives(
+    c: fmi2Component,
+    _vr: *const fmi2ValueReference,
+    _nvr: usize,
+    _order: *const fmi2Integer,
+    _value: *mut fmi2Real,
+) -> fmi2Status {
+    with_instance(c, "fmi2GetRealOutputDerivatives", Call::GetRealOutputDerivatives, |_| {
+        Err(Refusal::error(
+            "fmi2GetRealOutputDerivatives: not supported (maxOutputDerivativeOrder=\"0\")",
+        ))
+    })
+}
+
+/// `fmi2DoStep`: the outputs afterwards are the guard's response to the inputs set before the
+/// call, sampled at `currentCommunicationPoint` with `dt = communicationStepSize`.
+#[no_mangle]
+pub extern "C" fn fmi2DoStep(
+    c: fmi2Component,
+    currentCommunicationPoint: fmi2Real,
+    communicationStepSize: fmi2Real,
+    _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
+) -> fmi2Status {
+    with_instance(c, "fmi2DoStep", Call::DoStep, |inst| {
+        trace(inst, || {
+            format!(
+                "fmi2DoStep(currentCommunicationPoint = {currentCommunicationPoint}, \
+                 communicationStepSize = {communicationStepSize})"
+            )
+        });
+        inst.do_step(currentCommunicationPoint, communicationStepSize).map(ok)
+    })
+}
+
+/// `fmi2CancelStep`: steps complete synchronously, so there is never one to cancel; the state
+/// machine refuses the call (`fmi2Error`, illegal call sequence).
+#[no_mangle]
+pub extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
+    with_instance(c, "fmi2CancelStep", Call::CancelStep, |_| {
+        Err(Refusal::error("fmi2CancelStep: no asynchronous step to cancel"))
+    })
+}
+
+/// Shared body of the status queries: `fmi2Discard` for kinds this FMU cannot answer (the
+/// standard's rule), `fmi2Error` for a value that is no `fmi2StatusKind`.
+fn status_query(
+    c: fmi2Component,
+    function: &'static str,
+    kind: fmi2StatusKind,
+    answer: impl FnOnce(&Instance, fmi2StatusKind) -> Option<Result<(), Refusal>>,
+) -> fmi2Status {
+    with_instance(c, function, Call::GetStatus, |inst| {
+        if !(FMI2_DO_STEP_STATUS..=FMI2_TERMINATED).contains(&kind) {
+            return Err(Refusal::error(format!("{function}: {kind} is not an fmi2StatusKind")));
+        }
+        match answer(inst, kind) {
+            Some(r) => r.map(ok),
+            None => Err(Refusal::discard(format!(
+                "{function}: status kind {kind} is not available (steps never pend)"
+            ))),
+        }
+    })
+}
+
+/// `fmi2GetStatus`: no kind is available (`fmi2Discard`).
+///
+/// # Safety
+/// `value` is writable.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetStatus(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    _value: *mut fmi2Status,
+) -> fmi2Status {
+    status_query(c, "fmi2GetStatus", s, |_, _| None)
+}
+
+/// `fmi2GetRealStatus`: `fmi2LastSuccessfulTime` is the current communication point.
+///
+/// # Safety
+/// `value` is writable.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetRealStatus(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2Real,
+) -> fmi2Status {
+    const F: &str = "fmi2GetRealStatus";
+    status_query(c, F, s, |inst, kind| {
+        (kind == FMI2_LAST_SUCCESSFUL_TIME).then(|| {
+            let out = unsafe { slice_mut(value, 1, F, "value") }?;
+            out[0] = inst.time;
+            Ok(())
+        })
+    })
+}
+
+/// `fmi2GetIntegerStatus`: no kind is available (`fmi2Discard`).
+///
+/// # Safety
+/// `value` is writable.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetIntegerStatus(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    _value: *mut fmi2Integer,
+) -> fmi2Status {
+    status_query(c, "fmi2GetIntegerStatus", s, |_, _| None)
+}
+
+/// `fmi2GetBooleanStatus`: `fmi2Terminated` is always false (the FMU never asks to stop).
+///
+/// # Safety
+/// `value` is writable.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetBooleanStatus(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
+    const F: &str = "fmi2GetBooleanStatus";
+    status_query(c, F, s, |_, kind| {
+        (kind == FMI2_TERMINATED).then(|| {
+            let out = unsafe { slice_mut(value, 1, F, "value") }?;
+            out[0] = FMI2_FALSE;
+            Ok(())
+        })
+    })
+}
+
+/// `fmi2GetStringStatus`: no kind is available (`fmi2Discard`).
+///
+/// # Safety
+/// `value` is writable.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetStringStatus(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    _value: *mut fmi2String,
+) -> fmi2Status {
+    status_query(c, "fmi2GetStringStatus", s, |_, _| None)
+}
