@@ -19,14 +19,10 @@ pub struct Category {
 }
 
 /// The categories, as listed in `LogCategories`.
-pub const CATEGORIES: [Category; 5] = [
+pub const CATEGORIES: [Category; 4] = [
     Category {
         name: "logEvents",
         description: "Collision and joint-limit flags switching on or off",
-    },
-    Category {
-        name: "logStatusWarning",
-        description: "Calls that return fmi2Warning",
     },
     Category {
         name: "logStatusDiscard",
@@ -47,14 +43,12 @@ pub const CATEGORIES: [Category; 5] = [
 pub enum Cat {
     /// `logEvents`.
     Events = 0,
-    /// `logStatusWarning`.
-    Warning = 1,
     /// `logStatusDiscard`.
-    Discard = 2,
+    Discard = 1,
     /// `logStatusError`.
-    Error = 3,
+    Error = 2,
     /// `logFmiCall`.
-    FmiCall = 4,
+    FmiCall = 3,
 }
 
 /// One instance's view of the master's logger.

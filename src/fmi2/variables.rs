@@ -507,12 +507,13 @@ pub fn name_of(vr: u32) -> String {
 /// binary refuses a `modelDescription.xml` from another table.
 pub fn guid() -> &'static str {
     static GUID: std::sync::OnceLock<String> = std::sync::OnceLock::new();
-    GUID.get_or_init(compute_guid)
+    GUID.get_or_init(|| guid_of(&SIGNALS))
 }
 
-fn compute_guid() -> String {
+/// The GUID of any table (so a test can show that changing a row changes it).
+pub fn guid_of(table: &[Signal]) -> String {
     let mut canon = String::from("DualArmGuard;fmi2;");
-    for s in signals() {
+    for s in table {
         let num = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{:016x}", x.to_bits()));
         canon += &format!(
             "{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{};",
