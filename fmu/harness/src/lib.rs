@@ -26,3 +26,4 @@ pub struct GuardSample {
     /// Whether the arms touch.
     pub collision: bool,
 }
+pub mod fmu;
