@@ -72,6 +72,14 @@ pub fn scenario_a_inputs(t: f64) -> [[f64; 6]; 4] {
     ]
 }
 
+/// Sample period of the cross-master reference trace: 2⁻⁹ s (≈ 1.95 ms). Every multiple of it
+/// is exact both in binary floating point and in libcosim's integer nanoseconds, so fmpy
+/// (which steps by `(n+1)·h − n·h`) and libcosim hand the FMU bit-identical times and step
+/// sizes, and any trace difference is the FMU's, not rounding in the masters' clocks. (At
+/// 1 ms fmpy's step sizes wobble by an ulp and the guard's differenced f̈ amplifies that to
+/// ~3e-10 N·m.) 5121 samples cover scenario A's 10 s.
+const REFERENCE_STEP: f64 = 1.0 / 512.0;
+
 /// Writes scenario A's inputs and the Rust API's outputs, one row per sample, columns named
 /// as the FMU's variables, values in shortest round-trip form.
 fn write_reference(path: &Path, dt: f64, samples: usize) -> Result<(), String> {
@@ -203,7 +211,7 @@ pub fn test() -> Result<(), String> {
     check_symbols()?;
     fmpy_validate(&python, &fmu)?;
     let reference = target_dir().join("fmu-test/scenario_a.csv");
-    write_reference(&reference, 1e-3, 10_001)?;
+    write_reference(&reference, REFERENCE_STEP, 5_121)?;
     let status = Command::new(&python)
         .args(["-m", "pytest", "-q", "tests/python"])
         .env("DAG_FMU", &fmu)
