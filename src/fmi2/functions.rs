@@ -44,7 +44,10 @@ pub(crate) fn with_instance(
         inst.log.log(
             fmi2Status::fmi2Error,
             Cat::Error,
-            &format!("{name}: illegal call sequence (the instance is in state {:?})", inst.phase),
+            &format!(
+                "{name}: illegal call sequence (the instance is in state {:?})",
+                inst.phase
+            ),
         );
         return fmi2Status::fmi2Error;
     }
@@ -85,7 +88,12 @@ fn ok(_: ()) -> fmi2Status {
 ///
 /// # Safety
 /// A non-null `p` must point to `n` valid elements that outlive the call.
-unsafe fn slice<'a, T>(p: *const T, n: usize, function: &str, arg: &str) -> Result<&'a [T], Refusal> {
+unsafe fn slice<'a, T>(
+    p: *const T,
+    n: usize,
+    function: &str,
+    arg: &str,
+) -> Result<&'a [T], Refusal> {
     if n == 0 {
         return Ok(&[]);
     }
@@ -100,7 +108,12 @@ unsafe fn slice<'a, T>(p: *const T, n: usize, function: &str, arg: &str) -> Resu
 ///
 /// # Safety
 /// As for [`slice`].
-unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, function: &str, arg: &str) -> Result<&'a mut [T], Refusal> {
+unsafe fn slice_mut<'a, T>(
+    p: *mut T,
+    n: usize,
+    function: &str,
+    arg: &str,
+) -> Result<&'a mut [T], Refusal> {
     if n == 0 {
         return Ok(&mut []);
     }
@@ -154,7 +167,10 @@ unsafe fn instantiate(
         msg
     };
     if instance_name.is_null() || unsafe { *instance_name } == 0 {
-        return Err(fail(c"", "fmi2Instantiate: instanceName must be a non-empty string".into()));
+        return Err(fail(
+            c"",
+            "fmi2Instantiate: instanceName must be a non-empty string".into(),
+        ));
     }
     // SAFETY: non-null NUL-terminated string by the standard.
     let name = unsafe { CStr::from_ptr(instance_name) }.to_owned();
@@ -183,7 +199,9 @@ unsafe fn instantiate(
         ));
     }
     let inst = Instance::new(Logger::new(callbacks, name, logging_on != FMI2_FALSE));
-    trace(&inst, || format!("fmi2Instantiate(loggingOn = {logging_on})"));
+    trace(&inst, || {
+        format!("fmi2Instantiate(loggingOn = {logging_on})")
+    });
     Ok(Box::new(inst))
 }
 
@@ -254,7 +272,9 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
         inst.log
             .set_debug_logging(loggingOn != FMI2_FALSE, &names)
             .map_err(|n| Refusal::error(format!("{F}: unknown log category '{n}'")))?;
-        trace(inst, || format!("{F}(loggingOn = {loggingOn}, categories = {names:?})"));
+        trace(inst, || {
+            format!("{F}(loggingOn = {loggingOn}, categories = {names:?})")
+        });
         Ok(fmi2Status::fmi2OK)
     })
 }
@@ -274,7 +294,9 @@ pub extern "C" fn fmi2SetupExperiment(
     _stopTime: fmi2Real,
 ) -> fmi2Status {
     with_instance(c, "fmi2SetupExperiment", Call::SetupExperiment, |inst| {
-        trace(inst, || format!("fmi2SetupExperiment(startTime = {startTime})"));
+        trace(inst, || {
+            format!("fmi2SetupExperiment(startTime = {startTime})")
+        });
         inst.setup_experiment(startTime).map(ok)
     })
 }
@@ -282,23 +304,36 @@ pub extern "C" fn fmi2SetupExperiment(
 /// `fmi2EnterInitializationMode`.
 #[no_mangle]
 pub extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
-    with_instance(c, "fmi2EnterInitializationMode", Call::EnterInitializationMode, |inst| {
-        trace(inst, || "fmi2EnterInitializationMode".into());
-        inst.enter_initialization();
-        Ok(fmi2Status::fmi2OK)
-    })
+    with_instance(
+        c,
+        "fmi2EnterInitializationMode",
+        Call::EnterInitializationMode,
+        |inst| {
+            trace(inst, || "fmi2EnterInitializationMode".into());
+            inst.enter_initialization();
+            Ok(fmi2Status::fmi2OK)
+        },
+    )
 }
 
 /// `fmi2ExitInitializationMode`: applies the parameters (`fmi2Error` naming the one at fault
 /// if the guard refuses them) and computes the outputs for the start inputs.
 #[no_mangle]
 pub extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
-    with_instance(c, "fmi2ExitInitializationMode", Call::ExitInitializationMode, |inst| {
-        trace(inst, || "fmi2ExitInitializationMode".into());
-        inst.exit_initialization()
-            .map_err(|r| Refusal { message: format!("fmi2ExitInitializationMode: {}", r.message), ..r })
-            .map(ok)
-    })
+    with_instance(
+        c,
+        "fmi2ExitInitializationMode",
+        Call::ExitInitializationMode,
+        |inst| {
+            trace(inst, || "fmi2ExitInitializationMode".into());
+            inst.exit_initialization()
+                .map_err(|r| Refusal {
+                    message: format!("fmi2ExitInitializationMode: {}", r.message),
+                    ..r
+                })
+                .map(ok)
+        },
+    )
 }
 
 /// `fmi2Terminate`.
@@ -524,7 +559,10 @@ unsafe fn snapshot_ref<'a>(s: fmi2FMUstate, function: &str) -> Result<&'a mut Sn
 /// # Safety
 /// `FMUstate` points to NULL or to a state of this FMU.
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetFMUstate(
+    c: fmi2Component,
+    FMUstate: *mut fmi2FMUstate,
+) -> fmi2Status {
     const F: &str = "fmi2GetFMUstate";
     with_instance(c, F, Call::FmuState, |inst| {
         if FMUstate.is_null() {
@@ -552,7 +590,7 @@ pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstat
     const F: &str = "fmi2SetFMUstate";
     with_instance(c, F, Call::FmuState, |inst| {
         let snap = *unsafe { snapshot_ref(FMUstate, F) }?;
-        trace(inst, || format!("{F}"));
+        trace(inst, || F.to_string());
         inst.restore(&snap).map(ok)
     })
 }
@@ -562,13 +600,16 @@ pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstat
 /// # Safety
 /// `FMUstate` points to NULL or to a state of this FMU.
 #[no_mangle]
-pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
+pub unsafe extern "C" fn fmi2FreeFMUstate(
+    c: fmi2Component,
+    FMUstate: *mut fmi2FMUstate,
+) -> fmi2Status {
     const F: &str = "fmi2FreeFMUstate";
     with_instance(c, F, Call::FmuState, |inst| {
         if FMUstate.is_null() {
             return Err(Refusal::error(format!("{F}: FMUstate is NULL")));
         }
-        trace(inst, || format!("{F}"));
+        trace(inst, || F.to_string());
         // SAFETY: non-null by the check above.
         let slot = unsafe { &mut *FMUstate };
         if slot.is_null() {
@@ -672,11 +713,16 @@ pub extern "C" fn fmi2GetDirectionalDerivative(
     _dvKnown: *const fmi2Real,
     _dvUnknown: *mut fmi2Real,
 ) -> fmi2Status {
-    with_instance(c, "fmi2GetDirectionalDerivative", Call::GetDirectionalDerivative, |_| {
-        Err(Refusal::error(
+    with_instance(
+        c,
+        "fmi2GetDirectionalDerivative",
+        Call::GetDirectionalDerivative,
+        |_| {
+            Err(Refusal::error(
             "fmi2GetDirectionalDerivative: not supported (providesDirectionalDerivative=\"false\")",
         ))
-    })
+        },
+    )
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -692,11 +738,16 @@ pub extern "C" fn fmi2SetRealInputDerivatives(
     _order: *const fmi2Integer,
     _value: *const fmi2Real,
 ) -> fmi2Status {
-    with_instance(c, "fmi2SetRealInputDerivatives", Call::SetRealInputDerivatives, |_| {
-        Err(Refusal::error(
-            "fmi2SetRealInputDerivatives: not supported (canInterpolateInputs=\"false\")",
-        ))
-    })
+    with_instance(
+        c,
+        "fmi2SetRealInputDerivatives",
+        Call::SetRealInputDerivatives,
+        |_| {
+            Err(Refusal::error(
+                "fmi2SetRealInputDerivatives: not supported (canInterpolateInputs=\"false\")",
+            ))
+        },
+    )
 }
 
 /// `fmi2GetRealOutputDerivatives`: not supported (`maxOutputDerivativeOrder="0"`).
@@ -708,11 +759,16 @@ pub extern "C" fn fmi2GetRealOutputDerivatives(
     _order: *const fmi2Integer,
     _value: *mut fmi2Real,
 ) -> fmi2Status {
-    with_instance(c, "fmi2GetRealOutputDerivatives", Call::GetRealOutputDerivatives, |_| {
-        Err(Refusal::error(
-            "fmi2GetRealOutputDerivatives: not supported (maxOutputDerivativeOrder=\"0\")",
-        ))
-    })
+    with_instance(
+        c,
+        "fmi2GetRealOutputDerivatives",
+        Call::GetRealOutputDerivatives,
+        |_| {
+            Err(Refusal::error(
+                "fmi2GetRealOutputDerivatives: not supported (maxOutputDerivativeOrder=\"0\")",
+            ))
+        },
+    )
 }
 
 /// `fmi2DoStep`: the outputs afterwards are the guard's response to the inputs set before the
@@ -731,7 +787,8 @@ pub extern "C" fn fmi2DoStep(
                  communicationStepSize = {communicationStepSize})"
             )
         });
-        inst.do_step(currentCommunicationPoint, communicationStepSize).map(ok)
+        inst.do_step(currentCommunicationPoint, communicationStepSize)
+            .map(ok)
     })
 }
 
@@ -740,7 +797,9 @@ pub extern "C" fn fmi2DoStep(
 #[no_mangle]
 pub extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
     with_instance(c, "fmi2CancelStep", Call::CancelStep, |_| {
-        Err(Refusal::error("fmi2CancelStep: no asynchronous step to cancel"))
+        Err(Refusal::error(
+            "fmi2CancelStep: no asynchronous step to cancel",
+        ))
     })
 }
 
@@ -754,7 +813,9 @@ fn status_query(
 ) -> fmi2Status {
     with_instance(c, function, Call::GetStatus, |inst| {
         if !(FMI2_DO_STEP_STATUS..=FMI2_TERMINATED).contains(&kind) {
-            return Err(Refusal::error(format!("{function}: {kind} is not an fmi2StatusKind")));
+            return Err(Refusal::error(format!(
+                "{function}: {kind} is not an fmi2StatusKind"
+            )));
         }
         match answer(inst, kind) {
             Some(r) => r.map(ok),

@@ -140,8 +140,8 @@ struct Guard {
 
 impl Guard {
     fn new(config: GuardConfig) -> Result<Self, Refusal> {
-        let model = Model::new(config)
-            .map_err(|e| Refusal::error(format!("parameters rejected: {e}")))?;
+        let model =
+            Model::new(config).map_err(|e| Refusal::error(format!("parameters rejected: {e}")))?;
         let data = Data::new(&model);
         Ok(Self { model, data })
     }
@@ -277,9 +277,8 @@ impl Instance {
     }
 
     fn resolve(vr: u32, kind: Kind, function: &str) -> Result<(&'static Signal, usize), Refusal> {
-        let (s, _) = lookup(vr).ok_or_else(|| {
-            Refusal::error(format!("{function}: unknown value reference {vr}"))
-        })?;
+        let (s, _) = lookup(vr)
+            .ok_or_else(|| Refusal::error(format!("{function}: unknown value reference {vr}")))?;
         if s.kind != kind {
             return Err(Refusal::error(format!(
                 "{function}: value reference {vr} is {} of type {}, not {}",
@@ -317,12 +316,16 @@ impl Instance {
 
     /// `fmi2GetInteger`.
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<(), Refusal> {
-        self.get(Kind::Integer, "fmi2GetInteger", vrs, out, |v, i| v.integer[i])
+        self.get(Kind::Integer, "fmi2GetInteger", vrs, out, |v, i| {
+            v.integer[i]
+        })
     }
 
     /// `fmi2GetBoolean`.
     pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> Result<(), Refusal> {
-        self.get(Kind::Boolean, "fmi2GetBoolean", vrs, out, |v, i| v.boolean[i])
+        self.get(Kind::Boolean, "fmi2GetBoolean", vrs, out, |v, i| {
+            v.boolean[i]
+        })
     }
 
     /// Whether the variable of `s` may be set now.
@@ -429,11 +432,18 @@ impl Instance {
             self.log.log(
                 fmi2Status::fmi2OK,
                 Cat::Events,
-                &format!("t = {t}: contact {what} (links {} and {})", out.link1, out.link2),
+                &format!(
+                    "t = {t}: contact {what} (links {} and {})",
+                    out.link1, out.link2
+                ),
             );
         }
         if out.limit_warning != was_limit {
-            let what = if out.limit_warning { "beyond" } else { "back within" };
+            let what = if out.limit_warning {
+                "beyond"
+            } else {
+                "back within"
+            };
             self.log.log(
                 fmi2Status::fmi2OK,
                 Cat::Events,
@@ -479,10 +489,7 @@ impl Instance {
             let config = s.values.config();
             let mut g = match self.guard.take() {
                 Some(g) if *g.model.config() == config => g,
-                _ => match Guard::new(config) {
-                    Ok(g) => g,
-                    Err(e) => return Err(e),
-                },
+                _ => Guard::new(config)?,
             };
             g.data.impedance = s.impedance;
             Some(g)

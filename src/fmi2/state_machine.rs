@@ -100,7 +100,9 @@ impl Call {
             Call::SetupExperiment | Call::EnterInitializationMode => INSTANTIATED,
             Call::ExitInitializationMode => INIT,
             Call::Terminate => STEP_COMPLETE,
-            Call::Reset | Call::FmuState => INSTANTIATED | INIT | STEP_COMPLETE | TERMINATED | ERROR,
+            Call::Reset | Call::FmuState => {
+                INSTANTIATED | INIT | STEP_COMPLETE | TERMINATED | ERROR
+            }
             Call::Get | Call::GetDirectionalDerivative => INIT | STEP_COMPLETE | TERMINATED | ERROR,
             Call::SetReal | Call::SetOther | Call::SetRealInputDerivatives => {
                 INSTANTIATED | INIT | STEP_COMPLETE

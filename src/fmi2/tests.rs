@@ -5,7 +5,9 @@ use super::instance::{Instance, Refusal};
 use super::model_description::xml;
 use super::state_machine::Phase;
 use super::types::*;
-use super::variables::{guid, guid_of, signals, variables, Causality, Kind, DEFAULT_CONFIG, SIGNALS};
+use super::variables::{
+    guid, guid_of, signals, variables, Causality, Kind, DEFAULT_CONFIG, SIGNALS,
+};
 use crate::guard::{self, Data, GuardConfig, Model};
 use std::ffi::{c_void, CStr, CString};
 use std::sync::Mutex;
@@ -109,7 +111,10 @@ impl Slave {
     }
 
     fn enter(&self) {
-        assert_eq!(fmi2SetupExperiment(self.c, 0, 0.0, 0.0, 0, 0.0), fmi2Status::fmi2OK);
+        assert_eq!(
+            fmi2SetupExperiment(self.c, 0, 0.0, 0.0, 0, 0.0),
+            fmi2Status::fmi2OK
+        );
         assert_eq!(fmi2EnterInitializationMode(self.c), fmi2Status::fmi2OK);
     }
 
@@ -165,7 +170,14 @@ fn scenario_a(t: f64) -> [[f64; 6]; 4] {
     [
         [rate * t, 0.0, (-180f64).to_radians(), 0.0, 0.0, 0.0],
         [rate, 0.0, 0.0, 0.0, 0.0, 0.0],
-        [(-15f64).to_radians(), 50f64.to_radians(), (-170f64).to_radians(), 0.0, 0.0, 0.0],
+        [
+            (-15f64).to_radians(),
+            50f64.to_radians(),
+            (-170f64).to_radians(),
+            0.0,
+            0.0,
+            0.0,
+        ],
         [0.0; 6],
     ]
 }
@@ -181,7 +193,10 @@ fn rust_outputs(o: &guard::Output) -> Vec<f64> {
 
 #[test]
 fn committed_model_description_matches_the_table() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/modelDescription/modelDescription.xml");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/modelDescription/modelDescription.xml"
+    );
     let committed = std::fs::read_to_string(path).expect("modelDescription/ is committed");
     assert!(
         committed == xml(),
@@ -205,7 +220,12 @@ fn table_has_consecutive_unique_value_references_and_the_issue_variables() {
     assert_eq!(count(Causality::Parameter), 10);
     for s in signals() {
         assert!(!s.description.is_empty(), "{}", s.name);
-        assert_eq!(s.start.is_some(), s.causality != Causality::Output, "{}", s.name);
+        assert_eq!(
+            s.start.is_some(),
+            s.causality != Causality::Output,
+            "{}",
+            s.name
+        );
         if s.kind == Kind::Real {
             assert!(s.unit.is_some(), "{} needs a unit", s.name);
         }
@@ -215,7 +235,10 @@ fn table_has_consecutive_unique_value_references_and_the_issue_variables() {
 #[test]
 fn parameter_starts_are_the_library_defaults() {
     assert_eq!(DEFAULT_CONFIG, GuardConfig::default());
-    assert_eq!(super::instance::Values::start().config(), GuardConfig::default());
+    assert_eq!(
+        super::instance::Values::start().config(),
+        GuardConfig::default()
+    );
 }
 
 #[test]
@@ -231,15 +254,36 @@ fn guid_changes_with_any_row_of_the_table() {
 
 #[test]
 fn instantiate_refuses_another_guid_and_model_exchange_with_a_log_line() {
-    let (c, log) = Slave::try_new("{00000000-0000-0000-0000-000000000000}", FMI2_CO_SIMULATION, false);
+    let (c, log) = Slave::try_new(
+        "{00000000-0000-0000-0000-000000000000}",
+        FMI2_CO_SIMULATION,
+        false,
+    );
     assert!(c.is_null());
     let m = log.lock().unwrap();
     assert!(m.last().unwrap().2.contains("fmuGUID"), "{m:?}");
     drop(m);
     let (c, log) = Slave::try_new(guid(), FMI2_MODEL_EXCHANGE, false);
     assert!(c.is_null());
-    assert!(log.lock().unwrap().last().unwrap().2.contains("co-simulation"));
-    assert!(unsafe { fmi2Instantiate(std::ptr::null(), 1, std::ptr::null(), std::ptr::null(), std::ptr::null(), 0, 0) }.is_null());
+    assert!(log
+        .lock()
+        .unwrap()
+        .last()
+        .unwrap()
+        .2
+        .contains("co-simulation"));
+    assert!(unsafe {
+        fmi2Instantiate(
+            std::ptr::null(),
+            1,
+            std::ptr::null(),
+            std::ptr::null(),
+            std::ptr::null(),
+            0,
+            0,
+        )
+    }
+    .is_null());
 }
 
 #[test]
@@ -251,13 +295,19 @@ fn wrong_call_order_is_an_illegal_call_sequence_that_leaves_the_state() {
     assert_eq!(s.inst().phase, Phase::Instantiated);
     s.init();
     assert_eq!(fmi2EnterInitializationMode(s.c), fmi2Status::fmi2Error);
-    s.assert_logged(fmi2Status::fmi2Error, "fmi2EnterInitializationMode: illegal call sequence");
+    s.assert_logged(
+        fmi2Status::fmi2Error,
+        "fmi2EnterInitializationMode: illegal call sequence",
+    );
     assert_eq!(fmi2DoStep(s.c, 0.0, 1e-3, 1), fmi2Status::fmi2OK);
     assert_eq!(fmi2CancelStep(s.c), fmi2Status::fmi2Error);
     assert_eq!(fmi2Terminate(s.c), fmi2Status::fmi2OK);
     assert_eq!(fmi2DoStep(s.c, 1e-3, 1e-3, 1), fmi2Status::fmi2Error);
     s.assert_logged(fmi2Status::fmi2Error, "fmi2DoStep: illegal call sequence");
-    assert_eq!(fmi2DoStep(std::ptr::null_mut(), 0.0, 1e-3, 1), fmi2Status::fmi2Error);
+    assert_eq!(
+        fmi2DoStep(std::ptr::null_mut(), 0.0, 1e-3, 1),
+        fmi2Status::fmi2Error
+    );
 }
 
 #[test]
@@ -286,7 +336,10 @@ fn fmu_steps_equal_the_rust_api_over_scenario_a() {
         closest = closest.min(o.distance);
         pushed |= o.repulsion.force > 0.0;
     }
-    assert!(pushed && closest < DEFAULT_CONFIG.d0, "scenario A must bring the guard into action");
+    assert!(
+        pushed && closest < DEFAULT_CONFIG.d0,
+        "scenario A must bring the guard into action"
+    );
 }
 
 #[test]
@@ -297,11 +350,21 @@ fn nan_input_is_refused_naming_the_variable_and_outputs_stay_valid() {
     assert_eq!(fmi2DoStep(s.c, 0.0, 1e-3, 1), fmi2Status::fmi2OK);
     let outputs = s.outputs();
     let mut state: fmi2FMUstate = std::ptr::null_mut();
-    assert_eq!(unsafe { fmi2GetFMUstate(s.c, &mut state) }, fmi2Status::fmi2OK);
+    assert_eq!(
+        unsafe { fmi2GetFMUstate(s.c, &mut state) },
+        fmi2Status::fmi2OK
+    );
     let q2 = vr("arm1.q[2]");
-    assert_eq!(s.set_real(&[0, q2], &[0.1, f64::NAN]), fmi2Status::fmi2Error);
+    assert_eq!(
+        s.set_real(&[0, q2], &[0.1, f64::NAN]),
+        fmi2Status::fmi2Error
+    );
     s.assert_logged(fmi2Status::fmi2Error, "arm1.q[2]");
-    assert_eq!(s.inst().values().real[0], 0.0, "nothing of a refused call is set");
+    assert_eq!(
+        s.inst().values().real[0],
+        0.0,
+        "nothing of a refused call is set"
+    );
     assert_eq!(s.outputs(), outputs);
     assert_eq!(s.inst().phase, Phase::Error);
     assert_eq!(fmi2DoStep(s.c, 1e-3, 1e-3, 1), fmi2Status::fmi2Error);
@@ -309,7 +372,10 @@ fn nan_input_is_refused_naming_the_variable_and_outputs_stay_valid() {
     // Recovery as the standard describes: restore a state saved before the error.
     assert_eq!(unsafe { fmi2SetFMUstate(s.c, state) }, fmi2Status::fmi2OK);
     assert_eq!(fmi2DoStep(s.c, 1e-3, 1e-3, 1), fmi2Status::fmi2OK);
-    assert_eq!(unsafe { fmi2FreeFMUstate(s.c, &mut state) }, fmi2Status::fmi2OK);
+    assert_eq!(
+        unsafe { fmi2FreeFMUstate(s.c, &mut state) },
+        fmi2Status::fmi2OK
+    );
     assert!(state.is_null());
 }
 
@@ -322,32 +388,65 @@ fn wrong_value_references_and_types_are_errors_with_a_log_line() {
     s.init_again();
     let mut i = [0i32];
     let link1 = vr("link1");
-    assert_eq!(unsafe { fmi2GetInteger(s.c, [36].as_ptr(), 1, i.as_mut_ptr()) }, fmi2Status::fmi2Error);
+    assert_eq!(
+        unsafe { fmi2GetInteger(s.c, [36].as_ptr(), 1, i.as_mut_ptr()) },
+        fmi2Status::fmi2Error
+    );
     s.assert_logged(fmi2Status::fmi2Error, "distance of type Real, not Integer");
     s.init_again();
-    assert_eq!(unsafe { fmi2GetInteger(s.c, [link1].as_ptr(), 1, i.as_mut_ptr()) }, fmi2Status::fmi2OK);
+    assert_eq!(
+        unsafe { fmi2GetInteger(s.c, [link1].as_ptr(), 1, i.as_mut_ptr()) },
+        fmi2Status::fmi2OK
+    );
     assert_eq!(s.set_real(&[36], &[1.0]), fmi2Status::fmi2Error);
-    s.assert_logged(fmi2Status::fmi2Error, "distance (value reference 36) is an output");
+    s.assert_logged(
+        fmi2Status::fmi2Error,
+        "distance (value reference 36) is an output",
+    );
     s.init_again();
     assert_eq!(s.set_real(&[vr("k1")], &[1.0]), fmi2Status::fmi2Error);
-    s.assert_logged(fmi2Status::fmi2Error, "k1 (value reference 49) is a fixed parameter");
+    s.assert_logged(
+        fmi2Status::fmi2Error,
+        "k1 (value reference 49) is a fixed parameter",
+    );
     s.init_again();
     let mode = vr("distance_mode");
-    assert_eq!(unsafe { fmi2SetInteger(s.c, [mode].as_ptr(), 1, [1].as_ptr()) }, fmi2Status::fmi2Error);
+    assert_eq!(
+        unsafe { fmi2SetInteger(s.c, [mode].as_ptr(), 1, [1].as_ptr()) },
+        fmi2Status::fmi2Error
+    );
     s.init_again();
     let mut b = [0];
-    assert_eq!(unsafe { fmi2SetBoolean(s.c, [vr("collision")].as_ptr(), 1, b.as_ptr()) }, fmi2Status::fmi2Error);
-    s.assert_logged(fmi2Status::fmi2Error, "collision (value reference 47) is an output");
+    assert_eq!(
+        unsafe { fmi2SetBoolean(s.c, [vr("collision")].as_ptr(), 1, b.as_ptr()) },
+        fmi2Status::fmi2Error
+    );
+    s.assert_logged(
+        fmi2Status::fmi2Error,
+        "collision (value reference 47) is an output",
+    );
     s.init_again();
-    assert_eq!(unsafe { fmi2GetBoolean(s.c, [vr("collision")].as_ptr(), 1, b.as_mut_ptr()) }, fmi2Status::fmi2OK);
+    assert_eq!(
+        unsafe { fmi2GetBoolean(s.c, [vr("collision")].as_ptr(), 1, b.as_mut_ptr()) },
+        fmi2Status::fmi2OK
+    );
     let mut st = [std::ptr::null::<i8>()];
-    assert_eq!(unsafe { fmi2GetString(s.c, [0].as_ptr(), 1, st.as_mut_ptr()) }, fmi2Status::fmi2Error);
+    assert_eq!(
+        unsafe { fmi2GetString(s.c, [0].as_ptr(), 1, st.as_mut_ptr()) },
+        fmi2Status::fmi2Error
+    );
     s.assert_logged(fmi2Status::fmi2Error, "not a String variable");
     s.init_again();
-    assert_eq!(unsafe { fmi2GetReal(s.c, std::ptr::null(), 1, [0.0].as_mut_ptr()) }, fmi2Status::fmi2Error);
+    assert_eq!(
+        unsafe { fmi2GetReal(s.c, std::ptr::null(), 1, [0.0].as_mut_ptr()) },
+        fmi2Status::fmi2Error
+    );
     s.assert_logged(fmi2Status::fmi2Error, "vr[] is NULL");
     s.init_again();
-    assert_eq!(unsafe { fmi2GetReal(s.c, std::ptr::null(), 0, std::ptr::null_mut()) }, fmi2Status::fmi2OK);
+    assert_eq!(
+        unsafe { fmi2GetReal(s.c, std::ptr::null(), 0, std::ptr::null_mut()) },
+        fmi2Status::fmi2OK
+    );
 }
 
 impl Slave {
@@ -363,8 +462,14 @@ fn parameters_apply_at_initialization_and_bad_ones_are_refused_there() {
     let s = Slave::new(false);
     s.enter();
     let mode = vr("distance_mode");
-    assert_eq!(unsafe { fmi2SetInteger(s.c, [mode].as_ptr(), 1, [2].as_ptr()) }, fmi2Status::fmi2Error);
-    s.assert_logged(fmi2Status::fmi2Error, "distance_mode (value reference 58) = 2 is outside [0, 1]");
+    assert_eq!(
+        unsafe { fmi2SetInteger(s.c, [mode].as_ptr(), 1, [2].as_ptr()) },
+        fmi2Status::fmi2Error
+    );
+    s.assert_logged(
+        fmi2Status::fmi2Error,
+        "distance_mode (value reference 58) = 2 is outside [0, 1]",
+    );
     assert_eq!(fmi2Reset(s.c), fmi2Status::fmi2OK);
     s.enter();
     assert_eq!(s.set_real(&[vr("d0")], &[-1.0]), fmi2Status::fmi2OK);
@@ -378,9 +483,15 @@ fn parameters_apply_at_initialization_and_bad_ones_are_refused_there() {
     let (status, far) = s.get_real(&[36]);
     assert_eq!(status, fmi2Status::fmi2OK);
     assert!(far[0] > near[0] + 1.0, "{far:?} vs {near:?}");
-    assert_eq!(unsafe { fmi2SetInteger(s.c, [mode].as_ptr(), 1, [1].as_ptr()) }, fmi2Status::fmi2OK);
+    assert_eq!(
+        unsafe { fmi2SetInteger(s.c, [mode].as_ptr(), 1, [1].as_ptr()) },
+        fmi2Status::fmi2OK
+    );
     assert_eq!(fmi2ExitInitializationMode(s.c), fmi2Status::fmi2OK);
-    assert_eq!(s.inst().values().config().mode, crate::guard::DistanceMode::AllPairs);
+    assert_eq!(
+        s.inst().values().config().mode,
+        crate::guard::DistanceMode::AllPairs
+    );
 }
 
 #[test]
@@ -400,24 +511,42 @@ fn fmu_state_round_trips_in_memory_and_serialized() {
     };
     run(0, 700);
     let mut state: fmi2FMUstate = std::ptr::null_mut();
-    assert_eq!(unsafe { fmi2GetFMUstate(s.c, &mut state) }, fmi2Status::fmi2OK);
+    assert_eq!(
+        unsafe { fmi2GetFMUstate(s.c, &mut state) },
+        fmi2Status::fmi2OK
+    );
     let first = run(700, 800);
     assert_eq!(unsafe { fmi2SetFMUstate(s.c, state) }, fmi2Status::fmi2OK);
     assert_eq!(run(700, 800), first, "a restored state replays exactly");
 
     let mut size = 0usize;
-    assert_eq!(unsafe { fmi2SerializedFMUstateSize(s.c, state, &mut size) }, fmi2Status::fmi2OK);
+    assert_eq!(
+        unsafe { fmi2SerializedFMUstateSize(s.c, state, &mut size) },
+        fmi2Status::fmi2OK
+    );
     let mut bytes = vec![0i8; size];
-    assert_eq!(unsafe { fmi2SerializeFMUstate(s.c, state, bytes.as_mut_ptr(), size) }, fmi2Status::fmi2OK);
-    assert_eq!(unsafe { fmi2SerializeFMUstate(s.c, state, bytes.as_mut_ptr(), size - 1) }, fmi2Status::fmi2Error);
+    assert_eq!(
+        unsafe { fmi2SerializeFMUstate(s.c, state, bytes.as_mut_ptr(), size) },
+        fmi2Status::fmi2OK
+    );
+    assert_eq!(
+        unsafe { fmi2SerializeFMUstate(s.c, state, bytes.as_mut_ptr(), size - 1) },
+        fmi2Status::fmi2Error
+    );
     s.assert_logged(fmi2Status::fmi2Error, "size");
     s.init_again();
 
     // Into a second, fresh instance: serialized states carry everything.
     let other = Slave::new(false);
     let mut restored: fmi2FMUstate = std::ptr::null_mut();
-    assert_eq!(unsafe { fmi2DeSerializeFMUstate(other.c, bytes.as_ptr(), size, &mut restored) }, fmi2Status::fmi2OK);
-    assert_eq!(unsafe { fmi2SetFMUstate(other.c, restored) }, fmi2Status::fmi2OK);
+    assert_eq!(
+        unsafe { fmi2DeSerializeFMUstate(other.c, bytes.as_ptr(), size, &mut restored) },
+        fmi2Status::fmi2OK
+    );
+    assert_eq!(
+        unsafe { fmi2SetFMUstate(other.c, restored) },
+        fmi2Status::fmi2OK
+    );
     assert_eq!(other.inst().phase, Phase::StepComplete);
     let replay: Vec<Vec<f64>> = (700..800)
         .map(|k| {
@@ -431,7 +560,10 @@ fn fmu_state_round_trips_in_memory_and_serialized() {
 
     bytes[20] ^= 1;
     let mut bad: fmi2FMUstate = std::ptr::null_mut();
-    assert_eq!(unsafe { fmi2DeSerializeFMUstate(other.c, bytes.as_ptr(), size, &mut bad) }, fmi2Status::fmi2Error);
+    assert_eq!(
+        unsafe { fmi2DeSerializeFMUstate(other.c, bytes.as_ptr(), size, &mut bad) },
+        fmi2Status::fmi2Error
+    );
     other.assert_logged(fmi2Status::fmi2Error, "not a state of this FMU");
     assert!(bad.is_null());
     for st in [&mut state, &mut restored] {
@@ -486,31 +618,70 @@ fn unsupported_functions_and_status_queries_return_their_documented_status() {
     let s = Slave::new(true);
     s.init();
     assert_eq!(
-        fmi2GetDirectionalDerivative(s.c, std::ptr::null(), 0, std::ptr::null(), 0, std::ptr::null(), std::ptr::null_mut()),
+        fmi2GetDirectionalDerivative(
+            s.c,
+            std::ptr::null(),
+            0,
+            std::ptr::null(),
+            0,
+            std::ptr::null(),
+            std::ptr::null_mut()
+        ),
         fmi2Status::fmi2Error
     );
     s.assert_logged(fmi2Status::fmi2Error, "not supported");
     s.init_again();
-    assert_eq!(fmi2SetRealInputDerivatives(s.c, std::ptr::null(), 0, std::ptr::null(), std::ptr::null()), fmi2Status::fmi2Error);
+    assert_eq!(
+        fmi2SetRealInputDerivatives(s.c, std::ptr::null(), 0, std::ptr::null(), std::ptr::null()),
+        fmi2Status::fmi2Error
+    );
     s.assert_logged(fmi2Status::fmi2Error, "canInterpolateInputs");
     s.init_again();
-    assert_eq!(fmi2GetRealOutputDerivatives(s.c, std::ptr::null(), 0, std::ptr::null(), std::ptr::null_mut()), fmi2Status::fmi2Error);
+    assert_eq!(
+        fmi2GetRealOutputDerivatives(
+            s.c,
+            std::ptr::null(),
+            0,
+            std::ptr::null(),
+            std::ptr::null_mut()
+        ),
+        fmi2Status::fmi2Error
+    );
     s.assert_logged(fmi2Status::fmi2Error, "maxOutputDerivativeOrder");
     s.init_again();
     let mut status = fmi2Status::fmi2OK;
-    assert_eq!(unsafe { fmi2GetStatus(s.c, FMI2_DO_STEP_STATUS, &mut status) }, fmi2Status::fmi2Discard);
+    assert_eq!(
+        unsafe { fmi2GetStatus(s.c, FMI2_DO_STEP_STATUS, &mut status) },
+        fmi2Status::fmi2Discard
+    );
     s.assert_logged(fmi2Status::fmi2Discard, "not available");
-    assert_eq!(s.inst().phase, Phase::StepComplete, "a discard leaves the instance usable");
+    assert_eq!(
+        s.inst().phase,
+        Phase::StepComplete,
+        "a discard leaves the instance usable"
+    );
     assert_eq!(fmi2DoStep(s.c, 0.0, 0.25, 1), fmi2Status::fmi2OK);
     let mut t = 0.0;
-    assert_eq!(unsafe { fmi2GetRealStatus(s.c, FMI2_LAST_SUCCESSFUL_TIME, &mut t) }, fmi2Status::fmi2OK);
+    assert_eq!(
+        unsafe { fmi2GetRealStatus(s.c, FMI2_LAST_SUCCESSFUL_TIME, &mut t) },
+        fmi2Status::fmi2OK
+    );
     assert_eq!(t, 0.25);
     let mut b = FMI2_TRUE;
-    assert_eq!(unsafe { fmi2GetBooleanStatus(s.c, FMI2_TERMINATED, &mut b) }, fmi2Status::fmi2OK);
+    assert_eq!(
+        unsafe { fmi2GetBooleanStatus(s.c, FMI2_TERMINATED, &mut b) },
+        fmi2Status::fmi2OK
+    );
     assert_eq!(b, FMI2_FALSE);
     let mut i = 0;
-    assert_eq!(unsafe { fmi2GetIntegerStatus(s.c, FMI2_DO_STEP_STATUS, &mut i) }, fmi2Status::fmi2Discard);
-    assert_eq!(unsafe { fmi2GetRealStatus(s.c, 42, &mut t) }, fmi2Status::fmi2Error);
+    assert_eq!(
+        unsafe { fmi2GetIntegerStatus(s.c, FMI2_DO_STEP_STATUS, &mut i) },
+        fmi2Status::fmi2Discard
+    );
+    assert_eq!(
+        unsafe { fmi2GetRealStatus(s.c, 42, &mut t) },
+        fmi2Status::fmi2Error
+    );
     s.assert_logged(fmi2Status::fmi2Error, "not an fmi2StatusKind");
 }
 
@@ -531,20 +702,40 @@ fn debug_logging_filters_by_category_and_errors_always_pass() {
     s.init();
     assert!(s.messages().is_empty(), "logging off: no traces");
     let cats = [c"logFmiCall".as_ptr()];
-    assert_eq!(unsafe { fmi2SetDebugLogging(s.c, FMI2_TRUE, 1, cats.as_ptr()) }, fmi2Status::fmi2OK);
+    assert_eq!(
+        unsafe { fmi2SetDebugLogging(s.c, FMI2_TRUE, 1, cats.as_ptr()) },
+        fmi2Status::fmi2OK
+    );
     assert_eq!(fmi2DoStep(s.c, 0.0, 1e-3, 1), fmi2Status::fmi2OK);
     let m = s.messages();
-    assert!(m.iter().all(|(_, c, _)| c == "logFmiCall") && m.iter().any(|(_, _, t)| t.contains("fmi2DoStep")), "{m:?}");
-    assert_eq!(unsafe { fmi2SetDebugLogging(s.c, FMI2_FALSE, 0, std::ptr::null()) }, fmi2Status::fmi2OK);
+    assert!(
+        m.iter().all(|(_, c, _)| c == "logFmiCall")
+            && m.iter().any(|(_, _, t)| t.contains("fmi2DoStep")),
+        "{m:?}"
+    );
+    assert_eq!(
+        unsafe { fmi2SetDebugLogging(s.c, FMI2_FALSE, 0, std::ptr::null()) },
+        fmi2Status::fmi2OK
+    );
     let n = s.messages().len();
     assert_eq!(fmi2DoStep(s.c, 1e-3, 1e-3, 1), fmi2Status::fmi2OK);
     assert_eq!(s.messages().len(), n);
     assert_eq!(fmi2DoStep(s.c, 1.0, 1e-3, 1), fmi2Status::fmi2Error);
-    assert_eq!(s.messages().len(), n + 1, "errors are logged with logging off");
+    assert_eq!(
+        s.messages().len(),
+        n + 1,
+        "errors are logged with logging off"
+    );
     assert_eq!(s.messages()[n].1, "logStatusError");
     let bad = [c"logNoSuchThing".as_ptr()];
-    assert_eq!(unsafe { fmi2SetDebugLogging(s.c, FMI2_TRUE, 1, bad.as_ptr()) }, fmi2Status::fmi2Error);
-    s.assert_logged(fmi2Status::fmi2Error, "unknown log category 'logNoSuchThing'");
+    assert_eq!(
+        unsafe { fmi2SetDebugLogging(s.c, FMI2_TRUE, 1, bad.as_ptr()) },
+        fmi2Status::fmi2Error
+    );
+    s.assert_logged(
+        fmi2Status::fmi2Error,
+        "unknown log category 'logNoSuchThing'",
+    );
 }
 
 #[test]
@@ -557,18 +748,28 @@ fn contact_events_are_logged_under_log_events() {
         assert_eq!(fmi2DoStep(s.c, t, 0.01, 1), fmi2Status::fmi2OK);
     }
     let m = s.messages();
-    assert!(m.iter().any(|(_, c, t)| c == "logEvents" && t.contains("contact begins")), "{m:?}");
+    assert!(
+        m.iter()
+            .any(|(_, c, t)| c == "logEvents" && t.contains("contact begins")),
+        "{m:?}"
+    );
 }
 
 #[test]
 fn a_panic_inside_a_call_becomes_an_error_with_a_log_line() {
     let s = Slave::new(false);
     s.init();
-    let status = with_instance(s.c, "fmi2Test", super::state_machine::Call::DoStep, |_| -> Result<fmi2Status, Refusal> {
-        panic!("boom")
-    });
+    let status = with_instance(
+        s.c,
+        "fmi2Test",
+        super::state_machine::Call::DoStep,
+        |_| -> Result<fmi2Status, Refusal> { panic!("boom") },
+    );
     assert_eq!(status, fmi2Status::fmi2Error);
-    s.assert_logged(fmi2Status::fmi2Error, "fmi2Test: internal error (panic: boom)");
+    s.assert_logged(
+        fmi2Status::fmi2Error,
+        "fmi2Test: internal error (panic: boom)",
+    );
     assert_eq!(s.inst().phase, Phase::Error);
     assert_eq!(fmi2Reset(s.c), fmi2Status::fmi2OK);
 }

@@ -34,7 +34,10 @@ pub fn build() -> Result<PathBuf, String> {
         .and_then(|()| std::fs::write(&xml_path, &xml))
         .map_err(|e| format!("{}: {e}", xml_path.display()))?;
     let fmu = root().join(FMU_PATH);
-    let (doc, binary_name) = (documentation_html(), format!("binaries/linux64/{MODEL_IDENTIFIER}.so"));
+    let (doc, binary_name) = (
+        documentation_html(),
+        format!("binaries/linux64/{MODEL_IDENTIFIER}.so"),
+    );
     let entries: [(&str, &[u8]); 3] = [
         ("modelDescription.xml", xml.as_bytes()),
         (&binary_name, &binary),
@@ -67,7 +70,14 @@ pub fn scenario_a_inputs(t: f64) -> [[f64; 6]; 4] {
     [
         [rate * t, 0.0, (-180f64).to_radians(), 0.0, 0.0, 0.0],
         [rate, 0.0, 0.0, 0.0, 0.0, 0.0],
-        [(-15f64).to_radians(), 50f64.to_radians(), (-170f64).to_radians(), 0.0, 0.0, 0.0],
+        [
+            (-15f64).to_radians(),
+            50f64.to_radians(),
+            (-170f64).to_radians(),
+            0.0,
+            0.0,
+            0.0,
+        ],
         [0.0; 6],
     ]
 }
@@ -94,7 +104,8 @@ fn write_reference(path: &Path, dt: f64, samples: usize) -> Result<(), String> {
     for k in 0..samples {
         let t = k as f64 * dt;
         let [q1, dq1, q2, dq2] = scenario_a_inputs(t);
-        let o = guard::step(&model, &mut data, dt, &q1, &dq1, &q2, &dq2).map_err(|e| e.to_string())?;
+        let o =
+            guard::step(&model, &mut data, dt, &q1, &dq1, &q2, &dq2).map_err(|e| e.to_string())?;
         let mut row = vec![t];
         for a in [q1, dq1, q2, dq2, o.dtau1, o.dtau2] {
             row.extend(a);
@@ -132,7 +143,10 @@ fn check_symbols() -> Result<(), String> {
         .filter_map(|l| l.split_whitespace().nth(2))
         .filter(|s| s.starts_with("fmi2"))
         .collect();
-    let missing: Vec<&&str> = FMI2_CS_FUNCTIONS.iter().filter(|f| !found.contains(f)).collect();
+    let missing: Vec<&&str> = FMI2_CS_FUNCTIONS
+        .iter()
+        .filter(|f| !found.contains(f))
+        .collect();
     if !missing.is_empty() || found.len() != FMI2_CS_FUNCTIONS.len() {
         return Err(format!(
             "{}: expected the 34 FMI 2.0 co-simulation functions, found {} (missing {missing:?})",
@@ -191,7 +205,11 @@ fn fmpy_validate(python: &Path, fmu: &Path) -> Result<(), String> {
         .arg(fmu)
         .output()
         .map_err(|e| format!("{}: {e}", fmpy.display()))?;
-    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
     eprint!("{text}");
     if !out.status.success() || !text.contains("No problems found") {
         return Err(format!("fmpy validate {} reported problems", fmu.display()));
@@ -206,7 +224,10 @@ pub fn test() -> Result<(), String> {
     let python = crate::setup::venv_python()?;
     let fmu = root().join(FMU_PATH);
     if !fmu.is_file() {
-        return Err(format!("{} is missing: run `cargo fmu` first", fmu.display()));
+        return Err(format!(
+            "{} is missing: run `cargo fmu` first",
+            fmu.display()
+        ));
     }
     check_symbols()?;
     fmpy_validate(&python, &fmu)?;
@@ -226,4 +247,3 @@ pub fn test() -> Result<(), String> {
         _ => Err(format!("pytest failed ({status})")),
     }
 }
-

@@ -25,17 +25,24 @@ fn requirements() -> PathBuf {
 /// Whether libclang (for bindgen, which the `fmi` crate runs at build time) is installed.
 fn has_libclang() -> bool {
     let is_libclang = |p: &Path| {
-        p.file_name()
-            .and_then(|n| n.to_str())
-            .is_some_and(|n| n.starts_with("libclang") && !n.starts_with("libclang-cpp") && n.contains(".so"))
+        p.file_name().and_then(|n| n.to_str()).is_some_and(|n| {
+            n.starts_with("libclang") && !n.starts_with("libclang-cpp") && n.contains(".so")
+        })
     };
-    let mut dirs = vec![PathBuf::from("/usr/lib/x86_64-linux-gnu"), PathBuf::from("/usr/lib")];
+    let mut dirs = vec![
+        PathBuf::from("/usr/lib/x86_64-linux-gnu"),
+        PathBuf::from("/usr/lib"),
+    ];
     if let Ok(entries) = std::fs::read_dir("/usr/lib") {
         dirs.extend(
             entries
                 .flatten()
                 .map(|e| e.path())
-                .filter(|p| p.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with("llvm-")))
+                .filter(|p| {
+                    p.file_name()
+                        .and_then(|n| n.to_str())
+                        .is_some_and(|n| n.starts_with("llvm-"))
+                })
                 .map(|p| p.join("lib")),
         );
     }
@@ -82,7 +89,14 @@ pub fn venv_python() -> Result<PathBuf, String> {
     let stamp = dir.join("dual-arm-guard-requirements.txt");
     if std::fs::read_to_string(&stamp).ok().as_deref() != Some(pins.as_str()) {
         run(Command::new(&python)
-            .args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check", "-r"])
+            .args([
+                "-m",
+                "pip",
+                "install",
+                "--quiet",
+                "--disable-pip-version-check",
+                "-r",
+            ])
             .arg(requirements()))?;
         std::fs::write(&stamp, &pins).map_err(|e| format!("{}: {e}", stamp.display()))?;
     }

@@ -57,8 +57,14 @@ impl FmuGuard {
                 .map(|v| v.value_reference)
                 .map_err(|e| format!("{}: no variable {name}: {e}", path.display()))
         };
-        let inputs = input_names().iter().map(|n| vr(n)).collect::<Result<_, _>>()?;
-        let reals = real_output_names().iter().map(|n| vr(n)).collect::<Result<_, _>>()?;
+        let inputs = input_names()
+            .iter()
+            .map(|n| vr(n))
+            .collect::<Result<_, _>>()?;
+        let reals = real_output_names()
+            .iter()
+            .map(|n| vr(n))
+            .collect::<Result<_, _>>()?;
         let links = [vr("link1")?, vr("link2")?];
         let collision = vr("collision")?;
         let parameters = parameters
@@ -88,11 +94,15 @@ impl FmuGuard {
     /// Initialization at the first sample's time, with the parameters given to `load`.
     fn start(&mut self, t: f64) -> Result<(), String> {
         let i = &mut self.instance;
-        i.setup_experiment(None, t, None).map_err(fmi_err("fmi2SetupExperiment"))?;
-        i.enter_initialization_mode().map_err(fmi_err("fmi2EnterInitializationMode"))?;
+        i.setup_experiment(None, t, None)
+            .map_err(fmi_err("fmi2SetupExperiment"))?;
+        i.enter_initialization_mode()
+            .map_err(fmi_err("fmi2EnterInitializationMode"))?;
         let (vrs, vals): (Vec<u32>, Vec<f64>) = self.parameters.iter().copied().unzip();
-        i.set_real(&vrs, &vals).map_err(fmi_err("fmi2SetReal (parameters)"))?;
-        i.exit_initialization_mode().map_err(fmi_err("fmi2ExitInitializationMode"))?;
+        i.set_real(&vrs, &vals)
+            .map_err(fmi_err("fmi2SetReal (parameters)"))?;
+        i.exit_initialization_mode()
+            .map_err(fmi_err("fmi2ExitInitializationMode"))?;
         self.started = true;
         Ok(())
     }
@@ -115,12 +125,15 @@ impl GuardBackend for FmuGuard {
         }
         let u: Vec<f64> = [q1, dq1, q2, dq2].into_iter().flatten().copied().collect();
         let i = &mut self.instance;
-        i.set_real(&self.inputs, &u).map_err(fmi_err("fmi2SetReal"))?;
+        i.set_real(&self.inputs, &u)
+            .map_err(fmi_err("fmi2SetReal"))?;
         i.do_step(t, dt, true).map_err(fmi_err("fmi2DoStep"))?;
         let mut r = vec![0.0; self.reals.len()];
-        i.get_real(&self.reals, &mut r).map_err(fmi_err("fmi2GetReal"))?;
+        i.get_real(&self.reals, &mut r)
+            .map_err(fmi_err("fmi2GetReal"))?;
         let mut links = [0; 2];
-        i.get_integer(&self.links, &mut links).map_err(fmi_err("fmi2GetInteger"))?;
+        i.get_integer(&self.links, &mut links)
+            .map_err(fmi_err("fmi2GetInteger"))?;
         let mut collision = [0];
         i.get_boolean(&[self.collision], &mut collision)
             .map_err(fmi_err("fmi2GetBoolean"))?;

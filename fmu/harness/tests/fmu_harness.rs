@@ -8,7 +8,11 @@ use std::path::PathBuf;
 
 fn fmu_path() -> PathBuf {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../DualArmGuard.fmu");
-    assert!(p.is_file(), "{} is missing: run `cargo fmu` first", p.display());
+    assert!(
+        p.is_file(),
+        "{} is missing: run `cargo fmu` first",
+        p.display()
+    );
     p
 }
 
@@ -19,7 +23,14 @@ fn scenario_a(t: f64) -> [[f64; 6]; 4] {
     [
         [rate * t, 0.0, (-180f64).to_radians(), 0.0, 0.0, 0.0],
         [rate, 0.0, 0.0, 0.0, 0.0, 0.0],
-        [(-15f64).to_radians(), 50f64.to_radians(), (-170f64).to_radians(), 0.0, 0.0, 0.0],
+        [
+            (-15f64).to_radians(),
+            50f64.to_radians(),
+            (-170f64).to_radians(),
+            0.0,
+            0.0,
+            0.0,
+        ],
         [0.0; 6],
     ]
 }
@@ -35,13 +46,22 @@ fn compare(config: GuardConfig, fmu: &mut FmuGuard, dt: f64, samples: usize) -> 
         let [q1, dq1, q2, dq2] = scenario_a(t);
         let s: GuardSample = fmu.step(t, dt, &q1, &dq1, &q2, &dq2).unwrap();
         let o = guard::step(&model, &mut data, dt, &q1, &dq1, &q2, &dq2).unwrap();
-        for (a, b) in s.dtau1.iter().chain(&s.dtau2).zip(o.dtau1.iter().chain(&o.dtau2)) {
+        for (a, b) in s
+            .dtau1
+            .iter()
+            .chain(&s.dtau2)
+            .zip(o.dtau1.iter().chain(&o.dtau2))
+        {
             worst = worst.max((a - b).abs());
         }
         worst = worst
             .max((s.distance - o.distance).abs())
             .max((s.force - o.repulsion.force).abs());
-        assert_eq!((s.link1, s.link2, s.collision), (o.link1, o.link2, o.collision), "t = {t}");
+        assert_eq!(
+            (s.link1, s.link2, s.collision),
+            (o.link1, o.link2, o.collision),
+            "t = {t}"
+        );
         pushed |= o.repulsion.force > 0.0;
     }
     (worst, pushed)
@@ -81,6 +101,10 @@ fn packaged_model_description_parses_with_every_output_in_the_model_structure() 
     assert_eq!(md.num_variables(), 59);
     let ms = &md.model_structure;
     assert_eq!(ms.outputs.unknowns.len(), 25);
-    assert!(ms.outputs.unknowns.iter().all(|u| u.dependencies.is_empty()));
+    assert!(ms
+        .outputs
+        .unknowns
+        .iter()
+        .all(|u| u.dependencies.is_empty()));
     assert_eq!(ms.initial_unknowns.unknowns.len(), 25);
 }
