@@ -18,6 +18,7 @@
 //! 2.0 co-simulation interface are thin layers over [`guard`].
 
 pub mod ffi;
+pub mod fmi2;
 pub mod geometry;
 pub mod guard;
 pub mod robot;

@@ -45,3 +45,4 @@ pub struct GuardSample {
     /// Whether the arms touch.
     pub collision: bool,
 }
+pub mod fmu;
