@@ -1,6 +1,17 @@
 //! Co-simulation harness: two PUMA 560 arms integrated with their rigid-body dynamics, a
 //! joint-space tracking controller, and the collision guard in the loop — loaded as the FMU
 //! through the `fmi` crate, or called through the Rust API for comparison.
+//!
+//! The simulation only ever talks to the guard through [`GuardBackend`], so the FMU and the
+//! Rust API are interchangeable: [`backend::create`] picks one for each run.
+
+pub mod backend;
+pub mod controller;
+pub mod plot;
+pub mod report;
+pub mod rust_guard;
+pub mod scenario;
+pub mod sim;
 
 /// A collision guard the simulation can put in the loop: the FMU or the Rust API.
 pub trait GuardBackend {
@@ -34,3 +45,4 @@ pub struct GuardSample {
     /// Whether the arms touch.
     pub collision: bool,
 }
+pub mod fmu;
