@@ -151,7 +151,12 @@ impl Results {
     }
 
     fn latency(&self, key: &str, field: &str) -> Option<f64> {
-        let text = std::fs::read_to_string(self.home.join("custom/step_latency.json")).ok()?;
+        self.custom("step_latency.json", key, field)
+    }
+
+    /// `field` of object `key` (empty: top level) in a bench-written `custom/` JSON file.
+    fn custom(&self, file: &str, key: &str, field: &str) -> Option<f64> {
+        let text = std::fs::read_to_string(self.home.join("custom").join(file)).ok()?;
         // An empty key reads a top-level field.
         let at = if key.is_empty() {
             0
@@ -501,20 +506,38 @@ fn report(
     // FMU.
     let fmu = r.median("fmu/do_step");
     let rust = r.median("fmu/rust_step");
-    if fmu.is_some() {
+    let paired = |f: &str| r.custom("fmu_overhead.json", "", f);
+    let overhead = paired("overhead_ns");
+    if fmu.is_some() || overhead.is_some() {
         let _ = writeln!(w, "## FMU overhead\n");
         let _ = writeln!(
             w,
-            "One sample through the FMI 2.0 C symbols (`fmi2SetReal` inputs, `fmi2DoStep`, \
-             `fmi2GetReal` outputs) against `guard::step` on the same inputs.\n"
+            "One sample through the FMI 2.0 C symbols (`fmi2SetReal` of the 24 inputs, \
+             `fmi2DoStep`, `fmi2GetReal` of the 20 Real outputs) against `guard::step` on the \
+             same inputs (scenario A's sweep; both checked bitwise equal on every sample \
+             first). *Paired*: {} rounds of the whole sweep through each path back to back, \
+             median of the per-round differences — less exposed to the machine's load than \
+             the difference of two criterion medians.\n",
+            paired("rounds").map_or("?".into(), |v| format!("{v:.0}"))
         );
-        let _ = writeln!(w, "| | median |\n|---|---:|");
-        let _ = writeln!(w, "| `guard::step` | {} |", t(rust));
-        let _ = writeln!(w, "| FMU sample | {} |", t(fmu));
+        let _ = writeln!(w, "| | criterion median | paired median |\n|---|---:|---:|");
         let _ = writeln!(
             w,
-            "| overhead | {} |\n",
-            t(fmu.zip(rust).map(|(a, b)| a - b))
+            "| `guard::step` | {} | {} |",
+            t(rust),
+            t(paired("rust_step_ns"))
+        );
+        let _ = writeln!(
+            w,
+            "| FMU sample | {} | {} |",
+            t(fmu),
+            t(paired("fmu_sample_ns"))
+        );
+        let _ = writeln!(
+            w,
+            "| overhead | {} | {} |\n",
+            t(fmu.zip(rust).map(|(a, b)| a - b)),
+            t(overhead)
         );
     }
 
@@ -569,9 +592,9 @@ fn report(
     }
     let _ = writeln!(
         w,
-        "| `fmi2DoStep` overhead ≤ 0.3 µs | {} | {} |",
-        t(fmu.zip(rust).map(|(a, b)| a - b)),
-        verdict(fmu.zip(rust).map(|(a, b)| a - b <= 300.0))
+        "| `fmi2DoStep` (+ SetReal/GetReal) overhead ≤ 0.3 µs | {} (paired) | {} |",
+        t(overhead),
+        verdict(overhead.map(|o| o <= 300.0))
     );
     Ok(md)
 }
