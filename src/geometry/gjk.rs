@@ -682,13 +682,43 @@ pub fn penetration<A: SupportMap + ?Sized, B: SupportMap + ?Sized>(
     b: &B,
     cfg: &GjkConfig,
 ) -> Option<Penetration> {
+    let (_, state) = distance_with_state(a, b, cfg);
+    penetration_from(a, b, cfg, &state)
+}
+
+/// The end of a cold-start GJK query, kept so that [`penetration_from`] can continue from it
+/// instead of repeating the query. Opaque, plain data.
+#[derive(Clone, Copy, Debug)]
+pub struct GjkState {
+    prox: Proximity,
+    simplex: Simplex,
+}
+
+/// [`distance`] (cold start; the same result bit for bit), also returning its final state.
+pub fn distance_with_state<A: SupportMap + ?Sized, B: SupportMap + ?Sized>(
+    a: &A,
+    b: &B,
+    cfg: &GjkConfig,
+) -> (Proximity, GjkState) {
+    // The start `distance` takes from an empty warm state: the support point along x.
     let mut start = Simplex::empty();
     start.push_unique(support_k(a, b, &Vec3::x()));
     let (prox, simplex) = gjk(a, b, cfg, start);
+    (prox, GjkState { prox, simplex })
+}
+
+/// [`penetration`] of the pair `state` was computed for by [`distance_with_state`] (same `a`,
+/// `b`, `cfg`), without repeating its GJK query: the same result bit for bit.
+pub fn penetration_from<A: SupportMap + ?Sized, B: SupportMap + ?Sized>(
+    a: &A,
+    b: &B,
+    cfg: &GjkConfig,
+    state: &GjkState,
+) -> Option<Penetration> {
+    let (prox, mut simplex) = (state.prox, state.simplex);
     if !prox.intersecting {
         return None;
     }
-    let mut simplex = simplex;
     if let Some(flat_normal) = inflate_to_tetrahedron(a, b, cfg, &mut simplex) {
         // K is flat around the origin, so the origin is on its boundary: zero depth, and
         // the flat direction separates.

@@ -155,6 +155,9 @@ struct Candidate {
     collision: bool,
     calls: u32,
     iterations: u32,
+    /// The best pair's GJK end state, so that in contact EPA continues from it rather than
+    /// repeating the query.
+    state: Option<gjk::GjkState>,
 }
 
 impl Candidate {
@@ -167,6 +170,7 @@ impl Candidate {
             collision: false,
             calls: 0,
             iterations: 0,
+            state: None,
         }
     }
 
@@ -174,7 +178,7 @@ impl Candidate {
         let (i, j) = (pair / n, pair % n);
         data.ensure_vertices(model, 0, i);
         data.ensure_vertices(model, 1, j);
-        let r = gjk::distance(
+        let (r, state) = gjk::distance_with_state(
             &data.vertices[0][i][..],
             &data.vertices[1][j][..],
             model.gjk_config(),
@@ -189,6 +193,7 @@ impl Candidate {
                 p1: r.p1,
                 p2: r.p2,
                 collision: r.intersecting,
+                state: Some(state),
                 ..*self
             };
         }
@@ -201,11 +206,12 @@ impl Candidate {
             (self.p2 - self.p1) / self.distance
         } else {
             let fallback = contact_direction(model, data, i, j);
-            match gjk::penetration(
-                &data.vertices[0][i][..],
-                &data.vertices[1][j][..],
-                model.gjk_config(),
-            ) {
+            let (a, b) = (&data.vertices[0][i][..], &data.vertices[1][j][..]);
+            let pen = match &self.state {
+                Some(state) => gjk::penetration_from(a, b, model.gjk_config(), state),
+                None => gjk::penetration(a, b, model.gjk_config()),
+            };
+            match pen {
                 Some(pen) if pen.depth > 0.0 && pen.normal.iter().all(|c| c.is_finite()) => {
                     (p1, p2, depth) = (pen.p1, pen.p2, pen.depth);
                     pen.normal
