@@ -334,6 +334,17 @@ fn percentiles(_: &mut Criterion) {
                 gjk_calls += out.gjk_calls as u64;
                 contacts += out.collision as u64;
             }
+            // Each configuration's fastest call over the passes: what the configuration itself
+            // costs, with the scheduler's interruptions (which only ever add) filtered out.
+            let mut intrinsic = vec![u64::MAX; configs.len()];
+            for (k, &t) in ns.iter().enumerate() {
+                let c = &mut intrinsic[k % configs.len()];
+                *c = (*c).min(t);
+            }
+            intrinsic.sort_unstable();
+            let iq = |p: f64| {
+                intrinsic[((intrinsic.len() as f64 * p) as usize).min(intrinsic.len() - 1)]
+            };
             ns.sort_unstable();
             let q = |p: f64| ns[((ns.len() as f64 * p) as usize).min(ns.len() - 1)];
             let mean = ns.iter().sum::<u64>() as f64 / ns.len() as f64;
@@ -346,14 +357,17 @@ fn percentiles(_: &mut Criterion) {
                 json,
                 "  \"{key}\": {{\"calls\": {calls}, \"mean_ns\": {mean:.1}, \"p50_ns\": {}, \
                  \"p90_ns\": {}, \"p99_ns\": {}, \"p999_ns\": {}, \"max_ns\": {}, \
-                 \"gjk_calls_per_step\": {:.3}, \"contact_fraction\": {:.4}}}",
+                 \"gjk_calls_per_step\": {:.3}, \"contact_fraction\": {:.4}, \
+                 \"config_p99_ns\": {}, \"config_max_ns\": {}}}",
                 q(0.5),
                 q(0.9),
                 q(0.99),
                 q(0.999),
                 ns[ns.len() - 1],
                 gjk_calls as f64 / calls as f64,
-                contacts as f64 / calls as f64
+                contacts as f64 / calls as f64,
+                iq(0.99),
+                intrinsic[intrinsic.len() - 1]
             );
             eprintln!(
                 "latency {key}: p50 {} ns, p99.9 {} ns, max {} ns, {:.2} GJK calls/step",

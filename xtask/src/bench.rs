@@ -308,7 +308,8 @@ fn report(
         w,
         "Paper: Pentium 100 MHz, ms. Ours: default PUMA model (8-vertex boxes), µs. \"Link \
          search\" is forward kinematics of both arms plus the coarse stage (world-frame coarse \
-         models, 16 lower bounds, sort); in all-pairs mode the coarse stage only moves the \
+         models and the 16 lower bounds; the polytope stage then picks pairs in bound order, \
+         one at a time, until the next bound cannot beat the best distance); in all-pairs mode the coarse stage only moves the \
          coarse models (kept for the contact fallback). Stages are timed on their own (the \
          coarse and polytope stages over pre-staged workspaces, 32 at a time); \"total\" is \
          `guard::step` itself.\n"
@@ -393,15 +394,17 @@ fn report(
         w,
         "Each `guard::step` call timed on its own with `std::time::Instant` (60 000 calls per \
          row, cycling through the set; the timer itself costs ≈ {} ns per reading pair and is \
-         included). The tail includes whatever the shared machine's scheduler did.\n",
+         included). The tail includes whatever the shared machine's scheduler did; *per \
+         config* takes each configuration's fastest call over the passes (what the \
+         configuration itself costs) and gives the 99th percentile and the worst of those.\n",
         r.latency("", "timer_overhead_ns_p50")
             .map_or("?".into(), |v| format!("{v:.0}"))
     );
     let _ = writeln!(
         w,
-        "| set / mode | p50 | p90 | p99 | p99.9 | max | mean | GJK calls / step | in contact |"
+        "| set / mode | p50 | p90 | p99 | p99.9 | max | mean | per config: p99 | per config: max | GJK calls / step | in contact |"
     );
-    let _ = writeln!(w, "|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+    let _ = writeln!(w, "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for key in [
         "random/hierarchical",
         "random/all_pairs",
@@ -411,13 +414,15 @@ fn report(
         let l = |f: &str| r.latency(key, f);
         let _ = writeln!(
             w,
-            "| {key} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {key} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             t(l("p50_ns")),
             t(l("p90_ns")),
             t(l("p99_ns")),
             t(l("p999_ns")),
             t(l("max_ns")),
             t(l("mean_ns")),
+            t(l("config_p99_ns")),
+            t(l("config_max_ns")),
             l("gjk_calls_per_step").map_or("—".into(), |v| format!("{v:.2}")),
             l("contact_fraction").map_or("—".into(), |v| format!("{:.0} %", v * 100.0)),
         );
