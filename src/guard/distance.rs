@@ -91,10 +91,13 @@ pub fn coarse_stage(model: &Model, data: &mut Data, mode: DistanceMode) {
         data.fresh[arm].fill(false);
     }
     if mode == DistanceMode::Hierarchical {
-        for k in 0..n * n {
-            let (i, j) = (k / n, k % n);
-            let b = coarse_bound(&data.coarse[0][i], &data.coarse[1][j]).bound;
-            data.order[k] = (b - PRUNE_MARGIN, k as u32);
+        // Nested loops rather than k / n, k % n: no integer division per pair.
+        for i in 0..n {
+            for j in 0..n {
+                let k = i * n + j;
+                let b = coarse_bound(&data.coarse[0][i], &data.coarse[1][j]).bound;
+                data.order[k] = (b - PRUNE_MARGIN, k as u32);
+            }
         }
     }
 }
