@@ -114,7 +114,7 @@ pub trait SupportMap {
 impl SupportMap for [Vec3] {
     /// Brute-force maximum over the vertices, first one on ties. An empty slice returns the
     /// origin with index `usize::MAX` (callers validate their polytopes beforehand).
-    #[inline]
+    #[inline(always)]
     fn support(&self, dir: &Vec3) -> (Vec3, usize) {
         let best = argmax_dot(self, dir);
         match self.get(best) {
@@ -135,7 +135,10 @@ impl SupportMap for [Vec3] {
 /// taken before any comparison). Past 16 vertices four running maxima over interleaved
 /// vertices break the compare-and-select dependency chain that otherwise serialises the
 /// loop; merging them by value, then lowest index, gives exactly the sequential answer.
-#[inline]
+///
+/// The short loop stays inline in the GJK loop (the guard's 8-vertex boxes); the lanes live in
+/// a separate function so that their size does not stop that inlining.
+#[inline(always)]
 fn argmax_dot(v: &[Vec3], dir: &Vec3) -> usize {
     let Some(first) = v.first() else {
         return usize::MAX;
@@ -152,6 +155,12 @@ fn argmax_dot(v: &[Vec3], dir: &Vec3) -> usize {
         }
         return best;
     }
+    argmax_dot_lanes(v, dir, d0)
+}
+
+/// [`argmax_dot`] for 16 or more vertices, `d0 = v[0]·dir` not NaN.
+#[inline(never)]
+fn argmax_dot_lanes(v: &[Vec3], dir: &Vec3, d0: f64) -> usize {
     // Lane k holds the first maximum over indices ≡ k (mod 4); lane 0 starts with vertex 0
     // as the sequential loop does, the others start empty (index MAX, value −∞).
     let mut bi = [0, usize::MAX, usize::MAX, usize::MAX];
