@@ -102,7 +102,7 @@ typedef struct DagConfig {
    */
   double k3;
   /**
-   * Distance beyond which the guard does not act (m), > 0. Default 0.20.
+   * Distance beyond which the guard does not act (m), > 0. Default 0.40.
    */
   double d0;
   /**
@@ -110,7 +110,7 @@ typedef struct DagConfig {
    */
   double force_cap;
   /**
-   * Time constant of the low-pass on `f''` (s), >= 0 (0 disables it). Default 0.01.
+   * Time constant of the low-pass on `f''` (s), >= 0 (0 disables it). Default 0.2.
    */
   double ddf_time_constant;
   /**
@@ -353,7 +353,7 @@ const char *dag_last_error(void);
 
 /**
  * Fills `*out` with the defaults: the paper's cell (arm 2's base 0.60 m along world y), the
- * paper's tuned gains (6, 100, −15), `d0` = 0.20 m, a 500 N force cap and
+ * paper's tuned gains (6, 100, −15), `d0` = 0.40 m, a 500 N force cap and
  * `DAG_MODE_HIERARCHICAL`.
  *
  * # Safety

@@ -3,7 +3,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="DualArmGuard"
-  guid="{cd628f34-ff66-9277-8ee2-112d3220a63e}"
+  guid="{b0f6e23e-4cf6-5bf7-f0d3-de7a884059f4}"
   description="Mutual collision guard for two PUMA 560 arms: joint torque corrections from a virtual impedance on the arms' minimum distance"
   version="0.1.0"
   generationTool="dual-arm-guard 0.1.0"
@@ -23,6 +23,7 @@
     providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad"><BaseUnit rad="1"/></Unit>
+    <Unit name="s"><BaseUnit s="1"/></Unit>
     <Unit name="rad/s"><BaseUnit s="-1" rad="1"/></Unit>
     <Unit name="N.m"><BaseUnit kg="1" m="2" s="-2"/></Unit>
     <Unit name="N.m.s"><BaseUnit kg="1" m="2" s="-1"/></Unit>
@@ -248,7 +249,7 @@
     </ScalarVariable>
     <!-- index 53 -->
     <ScalarVariable name="d0" valueReference="52" description="Distance beyond which the guard does not act (&gt; 0)" causality="parameter" variability="fixed">
-      <Real unit="m" min="0" start="0.2"/>
+      <Real unit="m" min="0" start="0.4"/>
     </ScalarVariable>
     <!-- index 54 -->
     <ScalarVariable name="force_cap" valueReference="53" description="Largest repulsion magnitude, applied in contact (&gt; 0)" causality="parameter" variability="fixed">
@@ -273,6 +274,10 @@
     <!-- index 59 -->
     <ScalarVariable name="distance_mode" valueReference="58" description="How the minimum distance is found: 0 = hierarchical (coarse bounds, then GJK only where needed), 1 = all-pairs (GJK on every link pair)" causality="parameter" variability="fixed">
       <Integer min="0" max="1" start="0"/>
+    </ScalarVariable>
+    <!-- index 60 -->
+    <ScalarVariable name="ddf_time_constant" valueReference="59" description="Time constant of the first-order low-pass on the differenced f'' (&gt;= 0; 0 = no smoothing)" causality="parameter" variability="fixed">
+      <Real unit="s" min="0" start="0.2"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

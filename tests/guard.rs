@@ -265,7 +265,12 @@ fn torque_corrections_are_jacobian_transpose_of_the_repulsion() {
 
 #[test]
 fn nothing_acts_beyond_d0() {
-    let m = model(DistanceMode::Hierarchical);
+    // Arm 2 moved 1.5 m away: the arms stay beyond d0 while moving.
+    let cfg = GuardConfig {
+        base2: BasePose::new(0.0, 1.5, 0.0, 0.0),
+        ..GuardConfig::default()
+    };
+    let m = Model::new(cfg).unwrap();
     let mut data = Data::new(&m);
     let (q1, q2) = scenario_a(0.0);
     for _ in 0..5 {
@@ -473,4 +478,54 @@ fn contact_reports_depth_and_a_separating_direction() {
     }
     println!("deepest penetration along the sweep: {deepest:.4} m");
     assert!(deepest > 0.01);
+}
+
+#[test]
+fn ddf_matches_the_second_difference_of_f() {
+    let (theta, _, _) = near_pose();
+    let cfg = GuardConfig {
+        ddf_time_constant: 0.0,
+        ..GuardConfig::default()
+    };
+    let m = Model::new(cfg).unwrap();
+    let mut data = Data::new(&m);
+    // Constant joint velocities, so the joint trajectory is exactly linear in t.
+    let (w1, w2) = (
+        [0.2, 0.05, 0.0, 0.0, 0.0, 0.0],
+        [-0.1, 0.0, 0.07, 0.0, 0.0, 0.0],
+    );
+    let at = |t: f64| {
+        let (mut q1, mut q2) = scenario_a(theta);
+        for i in 0..DOF {
+            q1[i] += w1[i] * t;
+            q2[i] += w2[i] * t;
+        }
+        (q1, q2)
+    };
+    let f_of = |t: f64, data: &mut Data| {
+        let (q1, q2) = at(t);
+        let s = guard::distance_only(&m, data, &q1, &q2, DistanceMode::Hierarchical).unwrap();
+        (1.0 / s.distance - 1.0 / m.config().d0).max(0.0)
+    };
+    let dt = 1e-4;
+    let mut checked = 0;
+    for k in 0..=2000 {
+        let t = k as f64 * dt;
+        let (q1, q2) = at(t);
+        let out = guard::step(&m, &mut data, dt, &q1, &w1, &q2, &w2).unwrap();
+        if k > 0 && k % 100 == 0 {
+            let mut probe = Data::new(&m);
+            let h = 1e-3;
+            let fdd = (f_of(t + h, &mut probe) - 2.0 * f_of(t, &mut probe)
+                + f_of(t - h, &mut probe))
+                / (h * h);
+            assert!(
+                (out.repulsion.ddf - fdd).abs() <= 0.02 * fdd.abs() + 1e-3,
+                "t = {t}: f'' {} vs second difference {fdd}",
+                out.repulsion.ddf
+            );
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 20);
 }

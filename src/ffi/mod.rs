@@ -77,11 +77,11 @@ pub struct DagConfig {
     pub k2: f64,
     /// Inertia gain `k3` (N·m·s²). Default −15.
     pub k3: f64,
-    /// Distance beyond which the guard does not act (m), > 0. Default 0.20.
+    /// Distance beyond which the guard does not act (m), > 0. Default 0.40.
     pub d0: f64,
     /// Largest repulsion magnitude (N), > 0; applied as is in contact. Default 500.
     pub force_cap: f64,
-    /// Time constant of the low-pass on `f''` (s), >= 0 (0 disables it). Default 0.01.
+    /// Time constant of the low-pass on `f''` (s), >= 0 (0 disables it). Default 0.2.
     pub ddf_time_constant: f64,
     /// Position of arm 1's base in the world (m). Default (0, 0, 0).
     pub base1_position: [f64; 3],
@@ -230,7 +230,7 @@ pub extern "C" fn dag_last_error() -> *const c_char {
 }
 
 /// Fills `*out` with the defaults: the paper's cell (arm 2's base 0.60 m along world y), the
-/// paper's tuned gains (6, 100, −15), `d0` = 0.20 m, a 500 N force cap and
+/// paper's tuned gains (6, 100, −15), `d0` = 0.40 m, a 500 N force cap and
 /// `DAG_MODE_HIERARCHICAL`.
 ///
 /// # Safety

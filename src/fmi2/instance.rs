@@ -99,6 +99,7 @@ impl Values {
         c.gains.k3 = self.real(Role::K3);
         c.d0 = self.real(Role::D0);
         c.force_cap = self.real(Role::ForceCap);
+        c.ddf_time_constant = self.real(Role::DdfTimeConstant);
         c.base2.position = [
             self.real(Role::Base2X),
             self.real(Role::Base2Y),

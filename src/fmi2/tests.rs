@@ -217,7 +217,7 @@ fn table_has_consecutive_unique_value_references_and_the_issue_variables() {
     let count = |c: Causality| vars.iter().filter(|v| v.signal.causality == c).count();
     assert_eq!(count(Causality::Input), 24);
     assert_eq!(count(Causality::Output), 12 + 1 + 6 + 1 + 3 + 2);
-    assert_eq!(count(Causality::Parameter), 10);
+    assert_eq!(count(Causality::Parameter), 11);
     for s in signals() {
         assert!(!s.description.is_empty(), "{}", s.name);
         assert_eq!(

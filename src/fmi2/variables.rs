@@ -6,7 +6,7 @@
 //! value references starting at the signal's `vr`. Value references are unique across types
 //! (a Real and an Integer never share one), so a VR alone names a variable.
 
-use crate::guard::{DistanceMode, GuardConfig};
+use crate::guard::GuardConfig;
 
 /// FMI base type of a variable.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -106,6 +106,8 @@ pub enum Role {
     Base2Yaw,
     /// Distance mode (0 hierarchical, 1 all-pairs).
     DistanceMode,
+    /// Time constant of the f'' low-pass.
+    DdfTimeConstant,
 }
 
 /// How the elements of a vector signal are labelled in descriptions.
@@ -179,23 +181,14 @@ const PARAMETER: Signal = Signal {
     ..OUTPUT
 };
 
-// Start values of the parameters are the library's defaults (`GuardConfig::default()`, which
-// a test compares with this constant).
-const D: GuardConfig = GuardConfig {
-    gains: crate::guard::Gains::PAPER,
-    d0: 0.20,
-    force_cap: 500.0,
-    ddf_time_constant: 0.01,
-    base1: crate::robot::puma560::BasePose::ARM1,
-    base2: crate::robot::puma560::BasePose::ARM2,
-    mode: DistanceMode::Hierarchical,
-};
+// Start values of the parameters are the library's defaults: one constant for both.
+const D: GuardConfig = GuardConfig::DEFAULT;
 
 /// The defaults the parameters start from.
 pub const DEFAULT_CONFIG: GuardConfig = D;
 
 /// The table. Order: inputs, outputs, parameters; VRs are consecutive from 0 (a test checks).
-pub const SIGNALS: [Signal; 25] = [
+pub const SIGNALS: [Signal; 26] = [
     Signal {
         name: "arm1.q",
         vr: 0,
@@ -418,6 +411,16 @@ pub const SIGNALS: [Signal; 25] = [
         description: "How the minimum distance is found: 0 = hierarchical (coarse bounds, then GJK only where needed), 1 = all-pairs (GJK on every link pair)",
         ..PARAMETER
     },
+    Signal {
+        name: "ddf_time_constant",
+        vr: 59,
+        role: Role::DdfTimeConstant,
+        unit: Some("s"),
+        start: Some(D.ddf_time_constant),
+        min: Some(0.0),
+        description: "Time constant of the first-order low-pass on the differenced f'' (>= 0; 0 = no smoothing)",
+        ..PARAMETER
+    },
 ];
 
 /// Every signal, in VR order.
@@ -433,8 +436,9 @@ pub const VARIABLE_COUNT: usize = {
 
 /// Units used by the table, with their exponents of the SI base units kg, m, s and of rad,
 /// for `UnitDefinitions`.
-pub const UNITS: [(&str, [i32; 4]); 7] = [
+pub const UNITS: [(&str, [i32; 4]); 8] = [
     ("rad", [0, 0, 0, 1]),
+    ("s", [0, 0, 1, 0]),
     ("rad/s", [0, 0, -1, 1]),
     ("N.m", [1, 2, -2, 0]),
     ("N.m.s", [1, 2, -1, 0]),

@@ -4,10 +4,15 @@
 //! * `ḟ` is exact, not differenced: with the closest points' velocities from the Jacobians,
 //!   `ḋ = n12 · (v2 − v1)` (the envelope theorem: the witness points' sliding does not change the
 //!   distance to first order), so `ż = −ḋ / d²` and `ḟ = ż` while `z > 0`, else 0.
-//! * `f̈` needs the acceleration the guard does not see, so it is the backward difference of `ḟ`
-//!   across samples, smoothed by a first-order low-pass with time constant `τ`:
-//!   `a_k = a_{k−1} + α (( ḟ_k − ḟ_{k−1}) / dt − a_{k−1})`, `α = dt / (τ + dt)`. The first sample
-//!   after a reset has no predecessor and gives `f̈ = 0`. `τ = 0` disables the smoothing.
+//! * `f̈` needs the distance's acceleration `d̈`, which the guard does not see (no joint
+//!   accelerations come in). `d̈` is the backward difference of `ḋ` across samples, the chain
+//!   rule gives the raw `f̈ = (2ḋ²/d − d̈) / d²` while `z > 0` (else 0), and a first-order
+//!   low-pass with time constant `τ` smooths it:
+//!   `f̈_k = f̈_{k−1} + α (raw_k − f̈_{k−1})`, `α = dt / (τ + dt)`. Differencing `ḋ` rather
+//!   than `ḟ` matters: `ḟ` jumps from 0 to `−ḋ/d0²` where `f = max(z, 0)` has its kink at
+//!   `d = d0`, and its difference would be an impulse of `k3`-weighted force exactly when the
+//!   arms come into range; `ḋ` is continuous there. The first sample after a reset (or a
+//!   contact) has no predecessor and gives `f̈ = 0`. `τ = 0` disables the smoothing.
 //! * `F` is clamped to `[0, force_cap]`: the guard only ever pushes the arms apart (a negative
 //!   damper or inertia term never pulls them together) and stays finite as `d → 0`. Inside a
 //!   collision `F = force_cap`, the largest repulsion the configuration allows.
@@ -17,9 +22,9 @@ use super::model::GuardConfig;
 /// What the law keeps between samples: plain data, so it can be saved and restored.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ImpedanceState {
-    /// `ḟ` of the previous sample.
-    pub prev_df: f64,
-    /// The filtered `f̈` of the previous sample.
+    /// `ḋ` of the previous sample (m/s).
+    pub prev_d_rate: f64,
+    /// The filtered `f̈` of the previous sample (1/(m·s²)).
     pub ddf: f64,
     /// Whether a previous sample exists (false after a reset).
     pub primed: bool,
@@ -32,7 +37,7 @@ impl ImpedanceState {
     /// A portable little-endian encoding (for FMU state serialisation).
     pub fn to_bytes(&self) -> [u8; Self::BYTES] {
         let mut b = [0u8; Self::BYTES];
-        b[0..8].copy_from_slice(&self.prev_df.to_le_bytes());
+        b[0..8].copy_from_slice(&self.prev_d_rate.to_le_bytes());
         b[8..16].copy_from_slice(&self.ddf.to_le_bytes());
         b[16] = self.primed as u8;
         b
@@ -43,13 +48,13 @@ impl ImpedanceState {
         if b.len() != Self::BYTES || b[16] > 1 {
             return None;
         }
-        let prev_df = f64::from_le_bytes(b[0..8].try_into().ok()?);
+        let prev_d_rate = f64::from_le_bytes(b[0..8].try_into().ok()?);
         let ddf = f64::from_le_bytes(b[8..16].try_into().ok()?);
-        if !(prev_df.is_finite() && ddf.is_finite()) {
+        if !(prev_d_rate.is_finite() && ddf.is_finite()) {
             return None;
         }
         Some(Self {
-            prev_df,
+            prev_d_rate,
             ddf,
             primed: b[16] == 1,
         })
@@ -67,6 +72,8 @@ pub struct Repulsion {
     pub df: f64,
     /// Filtered `f̈` (1/(m·s²)).
     pub ddf: f64,
+    /// The distance's acceleration `d̈` as differenced this sample (m/s²).
+    pub d_accel: f64,
     /// Repulsion magnitude `F` after clamping to `[0, force_cap]` (N).
     pub force: f64,
 }
@@ -87,17 +94,24 @@ pub fn evaluate(
     let de = d.max(D_FLOOR);
     let z = 1.0 / de - 1.0 / cfg.d0;
     let f = z.max(0.0);
-    // In contact the distance does not vary smoothly (it is pinned at 0), so its rate says
-    // nothing; the force is saturated anyway.
-    let df = if z > 0.0 && !contact {
-        -d_rate / (de * de)
+    // In contact the distance is pinned at 0, so its rate says nothing; the force saturates.
+    let active = z > 0.0 && !contact;
+    let df = if active { -d_rate / (de * de) } else { 0.0 };
+    // The raw d̈ is a one-sample difference; the low-pass acts on the f̈ it yields, so the
+    // noisy difference and the 1/d³ growth near contact are smoothed together.
+    let raw_dd = if state.primed && !contact {
+        (d_rate - state.prev_d_rate) / dt
     } else {
         0.0
     };
+    let raw_ddf = if active {
+        (2.0 * d_rate * d_rate / de - raw_dd) / (de * de)
+    } else {
+        0.0
+    };
+    let alpha = dt / (cfg.ddf_time_constant + dt);
     let ddf = if state.primed {
-        let raw = (df - state.prev_df) / dt;
-        let alpha = dt / (cfg.ddf_time_constant + dt);
-        state.ddf + alpha * (raw - state.ddf)
+        state.ddf + alpha * (raw_ddf - state.ddf)
     } else {
         0.0
     };
@@ -108,19 +122,22 @@ pub fn evaluate(
     } else {
         raw_force.clamp(0.0, cfg.force_cap)
     };
+    // After a contact the next sample has no meaningful predecessor rate.
+    let next = ImpedanceState {
+        prev_d_rate: if contact { 0.0 } else { d_rate },
+        ddf,
+        primed: !contact,
+    };
     (
         Repulsion {
             z,
             f,
             df,
             ddf,
+            d_accel: raw_dd,
             force,
         },
-        ImpedanceState {
-            prev_df: df,
-            ddf,
-            primed: true,
-        },
+        next,
     )
 }
 
@@ -145,7 +162,7 @@ mod tests {
     #[test]
     fn state_round_trips_through_bytes() {
         let s = ImpedanceState {
-            prev_df: -1.25,
+            prev_d_rate: -1.25,
             ddf: 3.5e-7,
             primed: true,
         };

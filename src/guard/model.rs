@@ -46,15 +46,25 @@ pub struct GuardConfig {
     pub gains: Gains,
     /// Distance beyond which the guard does not act, `d0` of eq. 23 (m).
     ///
-    /// Default 0.20 m: a little over the widest link cross-section (the upper arm is 0.32 m
-    /// tall, so 0.16 m from its axis to its face) plus the largest coarse-model error
-    /// (66 mm). At the paper's sweep speed (15°/s at ~0.6 m reach, ≈ 0.16 m/s) it gives the
-    /// guard more than a second to act, and with `k1 = 6` it yields 30 N at `d0 / 2`.
+    /// Default 0.40 m. `f = max(z, 0)` has a kink at `d0`, so the exact `ḟ` jumps there from 0
+    /// to `|ḋ|/d0²` and the damper term `k2 ḟ` switches on as a step of `k2 |ḋ| / d0²`. At the
+    /// paper's sweep speed (the upper arm's elbow closes at ≈ 0.1 m/s) that step is 250 N at
+    /// `d0 = 0.2 m` — half the cap, a kick that throws the arm back and makes it rebound ten
+    /// times in scenario A — and 62 N at 0.4 m, where the approach is braked smoothly. 0.4 m
+    /// is also well beyond the widest link half-section (0.16 m) plus the largest coarse-model
+    /// error (66 mm).
     pub d0: f64,
     /// Largest repulsion magnitude (N). Keeps the force finite as `d → 0` and inside a
     /// collision, where the guard applies exactly this value.
     pub force_cap: f64,
-    /// Time constant of the first-order low-pass on the finite difference that gives `f̈` (s).
+    /// Time constant of the first-order low-pass on the differenced `f̈` (s).
+    ///
+    /// Default 0.2 s. Near contact `f̈ ≈ −d̈/d²`, so `k3 f̈` is an acceleration feedback: an
+    /// added mass of `k3/d²` along the normal. With the paper's `k3 = −15` that mass is
+    /// negative and, at 0.1 m, −1500 kg — far beyond the arm's own effective mass at the contact
+    /// point (a few kg) — which makes the closed loop unstable unless the term is confined to
+    /// low frequencies (with 10 ms the arms are thrown into contact within a quarter second in
+    /// the paper's scenarios). 0.2 s keeps the inertia term's slow shaping and removes that.
     pub ddf_time_constant: f64,
     /// Base of arm 1 in the world.
     pub base1: BasePose,
@@ -66,19 +76,22 @@ pub struct GuardConfig {
 
 impl Default for GuardConfig {
     fn default() -> Self {
-        Self {
-            gains: Gains::PAPER,
-            d0: 0.20,
-            force_cap: 500.0,
-            ddf_time_constant: 0.01,
-            base1: BasePose::ARM1,
-            base2: BasePose::ARM2,
-            mode: DistanceMode::Hierarchical,
-        }
+        Self::DEFAULT
     }
 }
 
 impl GuardConfig {
+    /// The defaults, as a constant so the C ABI and the FMU's start values use the same one.
+    pub const DEFAULT: GuardConfig = GuardConfig {
+        gains: Gains::PAPER,
+        d0: 0.40,
+        force_cap: 500.0,
+        ddf_time_constant: 0.2,
+        base1: BasePose::ARM1,
+        base2: BasePose::ARM2,
+        mode: DistanceMode::Hierarchical,
+    };
+
     /// Checks every field; the first problem found is returned.
     pub fn validate(&self) -> Result<(), Error> {
         let g = &self.gains;
