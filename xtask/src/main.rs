@@ -52,6 +52,5 @@ fn test() -> Result<(), String> {
     util::cargo(&["test", "--workspace", "--release"])?;
     ffi::test()?;
     fmu::test()?;
-    paper::test()?;
     Ok(())
 }

@@ -12,6 +12,8 @@ pub const OUT: &str = "out/paper";
 
 /// `cargo paper [ARGS]`.
 pub fn run(args: &[String]) -> Result<(), String> {
+    // The harness's `fmi` crate runs bindgen, which needs libclang: a fresh machine lacks it.
+    crate::setup::system_packages()?;
     let fmu = crate::fmu::build()?;
     let mut cmd: Vec<String> = [
         "run",
@@ -38,11 +40,4 @@ pub fn run(args: &[String]) -> Result<(), String> {
     cmd.extend(args.iter().cloned());
     let refs: Vec<&str> = cmd.iter().map(String::as_str).collect();
     util::cargo(&refs)
-}
-
-/// Checks of the paper reproduction that run outside `cargo test`: the fmpy replay of
-/// scenario A's CSV (`tests/python/test_paper_csv.py`) lives with the FMU's Python tests and
-/// runs there; the acceptance numbers are `cargo test`'s (`fmu/harness/tests/paper.rs`).
-pub fn test() -> Result<(), String> {
-    Ok(())
 }

@@ -57,13 +57,21 @@ fn on_path(program: &str) -> bool {
 }
 
 /// `apt-get install` whatever is missing; `apt-get update` only when something is.
-fn system_packages() -> Result<(), String> {
+pub fn system_packages() -> Result<(), String> {
     let mut missing = Vec::new();
     if !has_libclang() {
         missing.push("libclang-dev");
     }
-    if !on_path("valgrind") {
-        missing.push("valgrind");
+    // The C/C++ examples and their checks.
+    for (program, package) in [
+        ("valgrind", "valgrind"),
+        ("gcc", "gcc"),
+        ("g++", "g++"),
+        ("pkg-config", "pkg-config"),
+    ] {
+        if !on_path(program) {
+            missing.push(package);
+        }
     }
     if missing.is_empty() {
         return Ok(());

@@ -98,7 +98,10 @@ fn packaged_model_description_parses_with_every_output_in_the_model_structure() 
     let md = fmu.model_description();
     assert_eq!(md.model_name, "DualArmGuard");
     assert_eq!(md.guid, dual_arm_guard::fmi2::variables::guid());
-    assert_eq!(md.num_variables(), dual_arm_guard::fmi2::variables::VARIABLE_COUNT);
+    assert_eq!(
+        md.num_variables(),
+        dual_arm_guard::fmi2::variables::VARIABLE_COUNT
+    );
     let ms = &md.model_structure;
     assert_eq!(ms.outputs.unknowns.len(), 25);
     assert!(ms
