@@ -5,33 +5,10 @@ use dual_arm_guard::robot::dynamics::{
     coriolis_vector, forward_dynamics, friction_torque, gravity_torque, kinetic_energy,
     mass_matrix, potential_energy, rne, DynOptions, COULOMB_NEG, COULOMB_POS, GEAR, VISCOUS,
 };
-use dual_arm_guard::robot::puma560::{poses, DOF, Q_MAX, Q_MIN};
+use dual_arm_guard::robot::puma560::{poses, DOF};
 
-/// Deterministic PRNG so the random configurations are the same on every run.
-struct SplitMix64(u64);
-
-impl SplitMix64 {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [0, 1).
-    fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit()
-    }
-    fn config(&mut self) -> [f64; DOF] {
-        std::array::from_fn(|i| self.range(Q_MIN[i], Q_MAX[i]))
-    }
-    fn vector(&mut self, scale: f64) -> [f64; DOF] {
-        std::array::from_fn(|_| self.range(-scale, scale))
-    }
-}
+mod common;
+use common::Rng;
 
 type State = ([f64; DOF], [f64; DOF]);
 
@@ -107,7 +84,7 @@ fn mass_matrix_at_qz_matches_toolbox() {
 
 #[test]
 fn mass_matrix_is_symmetric_positive_definite() {
-    let mut rng = SplitMix64(1);
+    let mut rng = Rng(1);
     for _ in 0..200 {
         let q = rng.config();
         let m = mass_matrix(&q);
@@ -138,7 +115,7 @@ fn mass_matrix_matches_link_jacobians() {
     use dual_arm_guard::{Mat3, Vec3};
     use nalgebra::{Matrix3x6, Matrix6};
 
-    let mut rng = SplitMix64(2);
+    let mut rng = Rng(2);
     for _ in 0..100 {
         let q = rng.config();
         let f = frames(&BasePose::ARM1, &q);
@@ -163,11 +140,11 @@ fn mass_matrix_matches_link_jacobians() {
 
 #[test]
 fn rne_is_m_ddq_plus_c_dq_plus_g_minus_f() {
-    let mut rng = SplitMix64(3);
+    let mut rng = Rng(3);
     for _ in 0..200 {
         let q = rng.config();
-        let dq = rng.vector(3.0);
-        let ddq = rng.vector(10.0);
+        let dq = rng.joints(3.0);
+        let ddq = rng.joints(10.0);
         let m = mass_matrix(&q);
         let c = coriolis_vector(&q, &dq);
         let g = gravity_torque(&q);
@@ -190,7 +167,7 @@ fn rne_is_m_ddq_plus_c_dq_plus_g_minus_f() {
 
 #[test]
 fn gravity_torque_is_gradient_of_potential_energy() {
-    let mut rng = SplitMix64(4);
+    let mut rng = Rng(4);
     let h = 1e-5;
     for _ in 0..200 {
         let q = rng.config();
@@ -212,11 +189,11 @@ fn gravity_torque_is_gradient_of_potential_energy() {
 /// Lagrange: C(q, q̇) q̇ = Ṁ q̇ − ½ ∂(q̇ᵀ M q̇)/∂q, both terms by central differences.
 #[test]
 fn coriolis_matches_lagrangian_identity() {
-    let mut rng = SplitMix64(5);
+    let mut rng = Rng(5);
     let h = 1e-6;
     for _ in 0..100 {
         let q = rng.config();
-        let dq = rng.vector(2.0);
+        let dq = rng.joints(2.0);
         let v = nalgebra::Vector6::from(dq);
         let qa = |s: f64| -> [f64; DOF] { std::array::from_fn(|i| q[i] + s * dq[i]) };
         let mdot = (mass_matrix(&qa(h)) - mass_matrix(&qa(-h))) / (2.0 * h);
@@ -235,10 +212,10 @@ fn coriolis_matches_lagrangian_identity() {
 
 #[test]
 fn kinetic_energy_is_half_dq_m_dq() {
-    let mut rng = SplitMix64(6);
+    let mut rng = Rng(6);
     for _ in 0..50 {
         let q = rng.config();
-        let dq = rng.vector(2.0);
+        let dq = rng.joints(2.0);
         let v = nalgebra::Vector6::from(dq);
         let t = 0.5 * v.dot(&(mass_matrix(&q) * v));
         assert!((kinetic_energy(&q, &dq) - t).abs() < 1e-12);
@@ -350,9 +327,9 @@ fn friction_sign_convention_and_coulomb_values() {
     // Viscous part: −B·G²·q̇ on top of the Coulomb part; joint 1 at 1 rad/s: 1.48e-3 · 62.6111².
     let f1 = friction_torque(&[1.0; DOF]);
     assert!((f1[0] + (1.48e-3 * 62.6111f64.powi(2) + 24.7314)).abs() < 1e-4);
-    let mut rng = SplitMix64(7);
+    let mut rng = Rng(7);
     for _ in 0..100 {
-        let dq = rng.vector(3.0);
+        let dq = rng.joints(3.0);
         let f = friction_torque(&dq);
         for i in 0..DOF {
             let tc = if dq[i] > 0.0 { tc_pos[i] } else { tc_neg[i] };
@@ -373,12 +350,12 @@ fn friction_sign_convention_and_coulomb_values() {
 
 #[test]
 fn forward_dynamics_inverts_rne() {
-    let mut rng = SplitMix64(8);
+    let mut rng = Rng(8);
     for opts in [RIGID, GRAVITY_ONLY, ALL] {
         for _ in 0..200 {
             let q = rng.config();
-            let dq = rng.vector(3.0);
-            let ddq = rng.vector(10.0);
+            let dq = rng.joints(3.0);
+            let ddq = rng.joints(10.0);
             let tau = rne(&q, &dq, &ddq, &opts);
             let back = forward_dynamics(&q, &dq, &tau, &opts).expect("M is SPD");
             let diff = max_abs_diff(&back, &ddq);

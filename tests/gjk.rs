@@ -7,44 +7,10 @@ use dual_arm_guard::geometry::gjk::{
 use dual_arm_guard::geometry::segment;
 use dual_arm_guard::Vec3;
 
+mod common;
+use common::Rng;
+
 const TOL: f64 = 1e-9;
-
-/// splitmix64: deterministic, dependency-free.
-struct Rng(u64);
-
-impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        let u = (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
-        lo + (hi - lo) * u
-    }
-    fn vec(&mut self, r: f64) -> Vec3 {
-        Vec3::new(
-            self.uniform(-r, r),
-            self.uniform(-r, r),
-            self.uniform(-r, r),
-        )
-    }
-    fn unit(&mut self) -> Vec3 {
-        loop {
-            let v = self.vec(1.0);
-            let n = v.norm();
-            if n > 0.1 && n <= 1.0 {
-                return v / n;
-            }
-        }
-    }
-    fn rotation(&mut self) -> nalgebra::Rotation3<f64> {
-        let axis = nalgebra::Unit::new_normalize(self.unit());
-        nalgebra::Rotation3::from_axis_angle(&axis, self.uniform(0.0, std::f64::consts::PI))
-    }
-}
 
 struct Pair {
     class: String,
@@ -99,7 +65,7 @@ fn inside_hull_support_test(v: &[Vec3], x: &Vec3, dirs: &[Vec3], tol: f64) -> bo
 }
 
 fn directions(rng: &mut Rng, extra: &[Vec3]) -> Vec<Vec3> {
-    let mut d: Vec<Vec3> = (0..256).map(|_| rng.unit()).collect();
+    let mut d: Vec<Vec3> = (0..256).map(|_| rng.direction()).collect();
     for e in extra {
         if e.norm() > 0.0 {
             d.push(e.normalize());
@@ -230,7 +196,7 @@ fn warm_start_matches_cold_on_perturbed_repeats() {
         let _ = distance_warm(p.a.as_slice(), b.as_slice(), &cfg, &mut warm);
         // A control-loop-like sequence of small motions of b.
         for _ in 0..5 {
-            let axis = nalgebra::Unit::new_normalize(rng.unit());
+            let axis = nalgebra::Unit::new_normalize(rng.direction());
             let rot = nalgebra::Rotation3::from_axis_angle(&axis, rng.uniform(-0.02, 0.02));
             b = perturb(&b, &rot, &rng.vec(0.003));
             let c = distance(p.a.as_slice(), b.as_slice(), &cfg);
@@ -316,7 +282,7 @@ fn single_points_and_all_equal_vertices() {
 /// Random segment pairs: parallel, near-parallel, crossing, collinear, point-like.
 fn segment_pair(rng: &mut Rng, kind: usize) -> [Vec3; 4] {
     let p0 = rng.vec(0.5);
-    let d = rng.unit() * rng.uniform(0.05, 0.5);
+    let d = rng.direction() * rng.uniform(0.05, 0.5);
     match kind {
         0 => [p0, p0 + d, rng.vec(0.5), rng.vec(0.5)],
         1 => {
@@ -324,14 +290,14 @@ fn segment_pair(rng: &mut Rng, kind: usize) -> [Vec3; 4] {
             [p0, p0 + d, q0, q0 - d * 0.5]
         }
         2 => {
-            let axis = nalgebra::Unit::new_normalize(d.cross(&rng.unit()));
+            let axis = nalgebra::Unit::new_normalize(d.cross(&rng.direction()));
             let rot = nalgebra::Rotation3::from_axis_angle(&axis, 1e-9);
             let q0 = p0 + rng.vec(0.2);
             [p0, p0 + d, q0, q0 + rot * d]
         }
         3 => {
             let m = p0 + d * 0.3;
-            let e = rng.unit() * 0.2;
+            let e = rng.direction() * 0.2;
             [p0, p0 + d, m - e, m + e]
         }
         4 => [p0, p0 + d, p0 + d * 0.25, p0 + d * 1.5],
@@ -556,7 +522,7 @@ fn check_penetration(a: &[Vec3], b: &[Vec3], pen: &Penetration, rng: &mut Rng, w
         pen.depth
     );
     for _ in 0..2000 {
-        let u = rng.unit();
+        let u = rng.direction();
         assert!(
             pen.depth <= h_k(a, b, &u) + TOL,
             "{what}: direction {u:?} is shorter"

@@ -6,28 +6,8 @@ use dual_arm_guard::robot::puma560::{
 };
 use dual_arm_guard::Vec3;
 
-/// Deterministic PRNG so the random configurations are the same on every run.
-struct SplitMix64(u64);
-
-impl SplitMix64 {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [0, 1).
-    fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit()
-    }
-    fn config(&mut self) -> [f64; DOF] {
-        std::array::from_fn(|i| self.range(Q_MIN[i], Q_MAX[i]))
-    }
-}
+mod common;
+use common::Rng;
 
 fn near(a: &Vec3, b: [f64; 3], tol: f64) -> bool {
     (a - Vec3::from(b)).norm() < tol
@@ -101,7 +81,7 @@ fn frames_at_qz() {
 /// Central differences of a point fixed in link frame `link`, moved by perturbing each joint.
 #[test]
 fn point_jacobian_matches_finite_differences() {
-    let mut rng = SplitMix64(11);
+    let mut rng = Rng(11);
     let h = 1e-6;
     let mut worst = 0.0f64;
     for _ in 0..300 {
@@ -164,7 +144,7 @@ fn assert_frames_are_base_times(base: &BasePose, q: &[f64; DOF]) {
 fn base_pose_transforms_all_frames() {
     assert_eq!(BasePose::ARM2.position, [0.0, 0.60, 0.0]);
     assert_eq!(BasePose::ARM2.yaw, 0.0);
-    let mut rng = SplitMix64(12);
+    let mut rng = Rng(12);
     for _ in 0..100 {
         let q = rng.config();
         // Arm 2: a pure 0.60 m shift along y.
@@ -203,7 +183,7 @@ fn limit_violations_flags_exactly_the_joints_out_of_range() {
     // The limits themselves are inside.
     assert_eq!(limit_violations(&Q_MIN), 0);
     assert_eq!(limit_violations(&Q_MAX), 0);
-    let mut rng = SplitMix64(13);
+    let mut rng = Rng(13);
     for _ in 0..500 {
         let mut q = rng.config();
         let mut expect = 0u8;

@@ -3,39 +3,8 @@
 use dual_arm_guard::geometry::segment::{closest_points, SegmentClosest};
 use dual_arm_guard::Vec3;
 
-/// splitmix64: deterministic, dependency-free, good enough to spread test cases.
-struct Rng(u64);
-
-impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [lo, hi).
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        let u = (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
-        lo + (hi - lo) * u
-    }
-    fn vec(&mut self, r: f64) -> Vec3 {
-        Vec3::new(
-            self.uniform(-r, r),
-            self.uniform(-r, r),
-            self.uniform(-r, r),
-        )
-    }
-    fn unit(&mut self) -> Vec3 {
-        loop {
-            let v = self.vec(1.0);
-            let n = v.norm();
-            if n > 0.1 && n <= 1.0 {
-                return v / n;
-            }
-        }
-    }
-}
+mod common;
+use common::Rng;
 
 /// Distance from `x` to segment `[q0, q1]` by direct projection; the reference's inner step.
 fn point_segment(x: &Vec3, q0: &Vec3, q1: &Vec3) -> f64 {
@@ -125,13 +94,13 @@ fn check_case(p0: &Vec3, p1: &Vec3, q0: &Vec3, q1: &Vec3, label: &str) -> f64 {
 /// Segment from a random anchor along a direction; lengths 0.05–1 m as in the guard's links.
 fn random_segment(rng: &mut Rng) -> (Vec3, Vec3) {
     let p0 = rng.vec(1.0);
-    let p1 = p0 + rng.unit() * rng.uniform(0.05, 1.0);
+    let p1 = p0 + rng.direction() * rng.uniform(0.05, 1.0);
     (p0, p1)
 }
 
 /// Rotate `v` by `angle` about an axis perpendicular to it.
 fn tilt(v: &Vec3, angle: f64, rng: &mut Rng) -> Vec3 {
-    let axis = v.cross(&rng.unit()).normalize();
+    let axis = v.cross(&rng.direction()).normalize();
     nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(axis), angle) * v
 }
 
@@ -180,8 +149,8 @@ fn random_cases_match_reference() {
             }
             4 => {
                 let x = rng.vec(1.0);
-                let u = rng.unit() * rng.uniform(0.05, 0.5);
-                let v = rng.unit() * rng.uniform(0.05, 0.5);
+                let u = rng.direction() * rng.uniform(0.05, 0.5);
+                let v = rng.direction() * rng.uniform(0.05, 0.5);
                 let (a, b) = (rng.uniform(0.1, 0.9), rng.uniform(0.1, 0.9));
                 (x - u * a, x + u * (1.0 - a), x - v * b, x + v * (1.0 - b))
             }
@@ -295,7 +264,7 @@ fn reported_distance_is_a_true_minimum_on_fine_grid() {
             }
             _ => {
                 let m = p0 + (p1 - p0) * 0.4;
-                (m - rng.unit() * 0.3, m + rng.unit() * 0.3)
+                (m - rng.direction() * 0.3, m + rng.direction() * 0.3)
             }
         };
         let r = closest_points(&p0, &p1, &q0, &q1);

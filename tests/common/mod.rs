@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 use dual_arm_guard::robot::puma560::{DOF, Q_MAX, Q_MIN};
+use dual_arm_guard::Vec3;
 
 /// splitmix64: tiny, deterministic, good enough to spread test cases.
 pub struct Rng(pub u64);
@@ -22,6 +23,42 @@ impl Rng {
 
     pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * self.unit()
+    }
+
+    /// Six values uniform in [−scale, scale) (joint velocities, accelerations).
+    pub fn joints(&mut self, scale: f64) -> [f64; DOF] {
+        std::array::from_fn(|_| self.range(-scale, scale))
+    }
+
+    /// Uniform in [lo, hi) (the same draw as [`Rng::range`]).
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        self.range(lo, hi)
+    }
+
+    /// Uniform in the cube [−r, r)³.
+    pub fn vec(&mut self, r: f64) -> Vec3 {
+        Vec3::new(
+            self.uniform(-r, r),
+            self.uniform(-r, r),
+            self.uniform(-r, r),
+        )
+    }
+
+    /// A random unit vector (rejection sampling in the unit ball, away from the centre).
+    pub fn direction(&mut self) -> Vec3 {
+        loop {
+            let v = self.vec(1.0);
+            let n = v.norm();
+            if n > 0.1 && n <= 1.0 {
+                return v / n;
+            }
+        }
+    }
+
+    /// A random rotation: a random axis and an angle in [0, π).
+    pub fn rotation(&mut self) -> nalgebra::Rotation3<f64> {
+        let axis = nalgebra::Unit::new_normalize(self.direction());
+        nalgebra::Rotation3::from_axis_angle(&axis, self.uniform(0.0, std::f64::consts::PI))
     }
 
     /// A joint configuration uniformly within the limits.
