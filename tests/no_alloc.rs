@@ -6,22 +6,37 @@ mod common;
 use common::{scenario_a, Rng, DEG};
 use dual_arm_guard::guard::{self, Data, DistanceMode, GuardConfig, Model};
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 struct Counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    // Per thread: the test harness's own threads (and tests running in parallel) allocate
+    // whenever they like, which says nothing about the step under test.
+    static ARMED: Cell<bool> = const { Cell::new(false) };
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count() {
+    if ARMED.try_with(Cell::get).unwrap_or(false) {
+        let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+    }
+}
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         System.alloc(layout)
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         System.dealloc(ptr, layout)
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         System.realloc(ptr, layout, new_size)
     }
 }
@@ -49,8 +64,9 @@ fn step_and_distance_never_allocate() {
             })
             .collect();
         let dq = [0.26, 0.1, -0.1, 0.2, 0.0, 0.3];
-        let before = ALLOCATIONS.load(Ordering::SeqCst);
         let mut contacts = 0;
+        let before = allocations();
+        ARMED.with(|a| a.set(true));
         for (q1, q2) in &configs {
             let out = guard::step(&model, &mut data, 1e-3, q1, &dq, q2, &dq).unwrap();
             contacts += out.collision as u32;
@@ -58,7 +74,8 @@ fn step_and_distance_never_allocate() {
             // Errors are reported without allocating too.
             let _ = guard::step(&model, &mut data, -1.0, q1, &dq, q2, &dq).unwrap_err();
         }
-        let after = ALLOCATIONS.load(Ordering::SeqCst);
+        ARMED.with(|a| a.set(false));
+        let after = allocations();
         assert_eq!(
             after - before,
             0,
@@ -67,4 +84,14 @@ fn step_and_distance_never_allocate() {
         );
         assert!(contacts > 0, "the sample must include contacts");
     }
+}
+
+#[test]
+fn the_counter_sees_allocations_on_the_armed_thread() {
+    let before = allocations();
+    ARMED.with(|a| a.set(true));
+    let v: Vec<u64> = std::hint::black_box(vec![1, 2, 3]);
+    ARMED.with(|a| a.set(false));
+    assert_eq!(v.len(), 3);
+    assert!(allocations() > before);
 }
