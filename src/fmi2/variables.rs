@@ -492,10 +492,29 @@ pub fn variables() -> Vec<Variable> {
 
 /// The signal and element a VR belongs to, or `None` for an unknown VR.
 pub fn lookup(vr: u32) -> Option<(&'static Signal, usize)> {
-    signals()
-        .find(|s| (s.vr..s.vr + s.len).contains(&vr))
-        .map(|s| (s, (vr - s.vr) as usize))
+    let s = &SIGNALS[*SIGNAL_OF_VR.get(vr as usize)? as usize];
+    Some((s, (vr - s.vr) as usize))
 }
+
+/// Index into [`SIGNALS`] of the signal holding each VR: `fmi2SetReal` and `fmi2GetReal`
+/// resolve every VR of every sample, so the lookup is one load instead of a scan.
+const _: () = assert!(
+    SIGNALS.len() <= u8::MAX as usize,
+    "SIGNAL_OF_VR stores indices as u8"
+);
+const SIGNAL_OF_VR: [u8; VARIABLE_COUNT] = {
+    let mut table = [0u8; VARIABLE_COUNT];
+    let mut i = 0;
+    while i < SIGNALS.len() {
+        let mut vr = SIGNALS[i].vr;
+        while vr < SIGNALS[i].vr + SIGNALS[i].len {
+            table[vr as usize] = i as u8;
+            vr += 1;
+        }
+        i += 1;
+    }
+    table
+};
 
 /// The FMI name of the variable with VR `vr` (for log messages).
 pub fn name_of(vr: u32) -> String {
