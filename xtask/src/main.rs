@@ -6,6 +6,7 @@
 
 mod ffi;
 mod fmu;
+mod harden;
 mod paper;
 mod setup;
 mod util;
@@ -30,6 +31,8 @@ fn main() -> ExitCode {
         Some("paper") => paper::run(rest),
         Some("header") => ffi::header(rest.iter().any(|a| a == "--check")),
         Some("setup") => setup::all(),
+        Some("fuzz") => harden::fuzz(rest),
+        Some("soak") => harden::soak(rest),
         Some("help") | Some("-h") | Some("--help") | None => {
             println!("{HELP}");
             Ok(())
@@ -53,5 +56,6 @@ fn test() -> Result<(), String> {
     ffi::test()?;
     fmu::test()?;
     paper::test()?;
+    harden::smoke()?;
     Ok(())
 }

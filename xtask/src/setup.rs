@@ -102,3 +102,17 @@ pub fn venv_python() -> Result<PathBuf, String> {
     }
     Ok(python)
 }
+
+/// cargo-fuzz for the fuzz runs (`xtask/src/harden.rs`), built from crates.io when missing.
+/// Kept out of [`all`]: only the fuzz commands need it.
+pub fn cargo_fuzz() -> Result<(), String> {
+    let installed = Command::new("cargo")
+        .args(["fuzz", "--version"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if installed {
+        return Ok(());
+    }
+    eprintln!("xtask: installing cargo-fuzz");
+    run(Command::new("cargo").args(["install", "cargo-fuzz", "--locked"]))
+}

@@ -1,0 +1,3 @@
+#![no_main]
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| dual_arm_guard_fuzz::harness::fmi_sequence(data));
