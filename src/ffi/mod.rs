@@ -440,6 +440,9 @@ pub unsafe extern "C" fn dag_polytope_distance(
         if out.is_null() {
             return Err(Failure::null("out"));
         }
+        // Both lengths before any value: the check order of the module documentation.
+        support::vertex_len(a_len, "a")?;
+        support::vertex_len(b_len, "b")?;
         // SAFETY: non-NULL and `*_len` readable doubles, by contract.
         let (va, vb) = unsafe { (vertices(a, a_len, "a")?, vertices(b, b_len, "b")?) };
         let p = gjk::polytope_distance(&va, &vb);

@@ -128,11 +128,8 @@ pub(super) unsafe fn joints(p: *const f64, arg: &str) -> Result<[f64; DAG_DOF], 
     Ok(a)
 }
 
-/// Copies a flat `x, y, z, x, y, z, …` array of `len` doubles into vertices.
-///
-/// # Safety
-/// `p` is non-NULL and points to `len` readable doubles.
-pub(super) unsafe fn vertices(p: *const f64, len: usize, arg: &str) -> Result<Vec<Vec3>, Failure> {
+/// Checks that `len` doubles can be a vertex array (non-zero, a multiple of 3).
+pub(super) fn vertex_len(len: usize, arg: &str) -> Result<(), Failure> {
     if len == 0 {
         return Err(Failure::new(
             DagStatus::DAG_WRONG_LENGTH,
@@ -151,6 +148,15 @@ pub(super) unsafe fn vertices(p: *const f64, len: usize, arg: &str) -> Result<Ve
             format!("{arg} length {len} cannot be the size of an array"),
         ));
     }
+    Ok(())
+}
+
+/// Copies a flat `x, y, z, x, y, z, …` array of `len` doubles into vertices.
+///
+/// # Safety
+/// `p` is non-NULL and points to `len` readable doubles.
+pub(super) unsafe fn vertices(p: *const f64, len: usize, arg: &str) -> Result<Vec<Vec3>, Failure> {
+    vertex_len(len, arg)?;
     let mut out = Vec::with_capacity(len / 3);
     for k in 0..len / 3 {
         let mut v = [0.0; 3];
