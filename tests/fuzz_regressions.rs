@@ -54,3 +54,56 @@ fn polytope_lengths_are_checked_before_values() {
     let s = unsafe { dag_polytope_distance(a.as_ptr(), 3, b.as_ptr(), 20, &mut out) };
     assert_eq!(s, DagStatus::DAG_WRONG_LENGTH);
 }
+
+/// The second polytope crash: coordinates near 1e291 gave `DAG_OK` with an infinite
+/// distance (the squared norm overflows). Now refused as out of range.
+#[test]
+fn polytope_coordinates_beyond_1e100_are_refused() {
+    use dual_arm_guard::ffi::{dag_polytope_distance, DagProximity, DagStatus};
+    let a = [-1e291; 3];
+    let b = [-1.0; 3];
+    let mut out = DagProximity::default();
+    // SAFETY: arrays of the lengths passed, a writable output.
+    let s = unsafe { dag_polytope_distance(a.as_ptr(), 3, b.as_ptr(), 3, &mut out) };
+    assert_eq!(s, DagStatus::DAG_INVALID_ARGUMENT);
+    assert_eq!(out, DagProximity::default());
+    let a = [1e100, 0.0, 0.0, -1e100, 0.0, 0.0];
+    // SAFETY: as above.
+    let s = unsafe { dag_polytope_distance(a.as_ptr(), 6, b.as_ptr(), 3, &mut out) };
+    assert_eq!(s, DagStatus::DAG_OK);
+    assert!(out.distance.is_finite());
+}
+
+/// The first step crash: a joint velocity near 1e307 rad/s gave `DAG_OK` with `ḋ ≈ −6e307`
+/// and `ḟ = ∞`; a subnormal `dt` made the differenced `d̈` infinite and the filtered `f̈` NaN,
+/// which the filter memory then kept for every later sample. Both are now refused with
+/// `Error::Overflow`, and the state is as before the call.
+#[test]
+fn overflowing_steps_are_refused_and_leave_the_state() {
+    use dual_arm_guard::guard::{self, Data, Error, GuardConfig, Model};
+    let model = Model::new(GuardConfig::default()).unwrap();
+    let (mut data, mut twin) = (Data::new(&model), Data::new(&model));
+    // Arm 2 folded towards arm 1 (within d0), both moving, so every term is active.
+    let q1 = [0.3, 0.0, -std::f64::consts::PI, 0.0, 0.0, 0.0];
+    let q2 = [-0.26, 0.87, -2.97, 0.0, 0.0, 0.0];
+    let dq = [0.26, 0.1, 0.0, 0.0, 0.0, 0.0];
+    let first = guard::step(&model, &mut data, 1e-3, &q1, &dq, &q2, &dq).unwrap();
+    guard::step(&model, &mut twin, 1e-3, &q1, &dq, &q2, &dq).unwrap();
+    assert!(first.distance < model.config().d0 && !first.collision);
+    let before = data.impedance;
+    let fast = [1e307, 0.0, 0.0, 0.0, 0.0, 0.0];
+    assert_eq!(
+        guard::step(&model, &mut data, 1e-3, &q1, &fast, &q2, &dq),
+        Err(Error::Overflow)
+    );
+    let slower = [0.5, 0.1, 0.0, 0.0, 0.0, 0.0];
+    assert_eq!(
+        guard::step(&model, &mut data, 5e-324, &q1, &slower, &q2, &dq),
+        Err(Error::Overflow)
+    );
+    assert_eq!(data.impedance, before);
+    let a = guard::step(&model, &mut data, 1e-3, &q1, &slower, &q2, &dq).unwrap();
+    let b = guard::step(&model, &mut twin, 1e-3, &q1, &slower, &q2, &dq).unwrap();
+    assert_eq!(a, b, "a refused step changed the guard's state");
+    assert!(a.repulsion.ddf.is_finite() && a.repulsion.force.is_finite());
+}

@@ -166,6 +166,12 @@ pub fn polytope_distance(data: &[u8]) {
         DAG_WRONG_LENGTH
     } else if !finite(&a[..a_len]) || !finite(&b[..b_len]) {
         DAG_NON_FINITE
+    } else if a[..a_len]
+        .iter()
+        .chain(&b[..b_len])
+        .any(|x| x.abs() > 1e100)
+    {
+        DAG_INVALID_ARGUMENT
     } else {
         DAG_OK
     };
@@ -271,7 +277,7 @@ fn new_guard(cfg: &DagConfig) -> (DagStatus, Handle) {
 /// The statuses a step may return for finite inputs and `dt > 0`: success, or the
 /// documented refusal of inputs so large that the result would overflow.
 fn step_accepts(status: DagStatus) -> bool {
-    status == DagStatus::DAG_OK
+    matches!(status, DagStatus::DAG_OK | DagStatus::DAG_INVALID_ARGUMENT)
 }
 
 /// A guard (default or fuzzed configuration) driven by up to 64 calls of `dag_guard_step`,
@@ -451,7 +457,12 @@ pub fn guard_step(data: &[u8]) {
                 } else {
                     DagStatus::DAG_OK
                 };
-                if expected == DagStatus::DAG_OK {
+                // Tame inputs (drawn from the plain ranges) on the default configuration can
+                // never overflow, so only wild ones may be refused as out of range.
+                let tame = !wild && sel & 1 == 0;
+                if expected == DagStatus::DAG_OK && tame {
+                    assert_eq!(s, DagStatus::DAG_OK, "tame step refused");
+                } else if expected == DagStatus::DAG_OK {
                     assert!(
                         step_accepts(s),
                         "dag_guard_step(dt {dt:e}, {q1:?}, {dq1:?}, {q2:?}, {dq2:?}): {s:?}"

@@ -36,7 +36,9 @@ pub enum DagStatus {
     /// A required pointer argument is NULL.
     DAG_NULL_POINTER = 1,
     /// An argument is out of range: a negative or zero time step, an unknown distance mode, a
-    /// configuration value outside its domain.
+    /// configuration value outside its domain, finite step inputs whose result would overflow
+    /// (joint velocities near 1e300 rad/s, a subnormal time step), polytope coordinates beyond
+    /// ±1e100.
     DAG_INVALID_ARGUMENT = 2,
     /// An argument holds NaN or ±infinity.
     DAG_NON_FINITE = 3,
@@ -315,7 +317,8 @@ pub unsafe extern "C" fn dag_guard_reset(guard: *mut DagGuard) -> DagStatus {
 /// the previous sample. Writes `*out`.
 ///
 /// Never allocates. On failure (`DAG_NULL_POINTER`, `DAG_NON_FINITE` for NaN/inf in any
-/// input, `DAG_INVALID_ARGUMENT` for `dt <= 0`) the guard's state and `*out` are unchanged.
+/// input, `DAG_INVALID_ARGUMENT` for `dt <= 0` or finite inputs whose result would overflow)
+/// the guard's state and `*out` are unchanged: a successful call's outputs are all finite.
 /// Joint angles beyond the limits are not an error: they set `limit_warning`.
 ///
 /// # Safety
@@ -417,7 +420,8 @@ pub unsafe extern "C" fn dag_guard_distance(
 /// interior points allowed), `b` likewise. Writes `*out`. Needs no guard handle.
 ///
 /// `DAG_WRONG_LENGTH` when a length is 0 or not a multiple of 3, `DAG_NON_FINITE` when a
-/// coordinate is NaN or infinite. Allocates a copy of the vertices.
+/// coordinate is NaN or infinite, `DAG_INVALID_ARGUMENT` when one is beyond ±1e100 (where
+/// squared distances and simplex volumes overflow). Allocates a copy of the vertices.
 ///
 /// # Safety
 /// `a` is NULL or points to `a_len` readable doubles, `b` likewise with `b_len`; `out` is NULL
@@ -445,6 +449,8 @@ pub unsafe extern "C" fn dag_polytope_distance(
         support::vertex_len(b_len, "b")?;
         // SAFETY: non-NULL and `*_len` readable doubles, by contract.
         let (va, vb) = unsafe { (vertices(a, a_len, "a")?, vertices(b, b_len, "b")?) };
+        support::coordinate_range(&va, "a")?;
+        support::coordinate_range(&vb, "b")?;
         let p = gjk::polytope_distance(&va, &vb);
         let c = DagProximity {
             distance: p.distance,

@@ -45,9 +45,9 @@ impl From<guard::Error> for Failure {
             guard::Error::WrongLength { .. } => DagStatus::DAG_WRONG_LENGTH,
             guard::Error::NonFinite { .. } => DagStatus::DAG_NON_FINITE,
             guard::Error::InvalidTimeStep(dt) if !dt.is_finite() => DagStatus::DAG_NON_FINITE,
-            guard::Error::InvalidTimeStep(_) | guard::Error::InvalidConfig(_) => {
-                DagStatus::DAG_INVALID_ARGUMENT
-            }
+            guard::Error::InvalidTimeStep(_)
+            | guard::Error::InvalidConfig(_)
+            | guard::Error::Overflow => DagStatus::DAG_INVALID_ARGUMENT,
         };
         Self::new(status, e.to_string())
     }
@@ -149,6 +149,26 @@ pub(super) fn vertex_len(len: usize, arg: &str) -> Result<(), Failure> {
         ));
     }
     Ok(())
+}
+
+/// Largest polytope coordinate magnitude the C ABI accepts: GJK's signed volumes multiply
+/// three coordinate differences, which stays finite below about 1e102.
+pub(super) const MAX_COORDINATE: f64 = 1e100;
+
+/// Refuses vertices with a coordinate beyond ±[`MAX_COORDINATE`] (after the finiteness check,
+/// as the check order wants non-finite values reported first).
+pub(super) fn coordinate_range(vs: &[Vec3], arg: &str) -> Result<(), Failure> {
+    match vs
+        .iter()
+        .flat_map(|v| v.iter())
+        .position(|x| x.abs() > MAX_COORDINATE)
+    {
+        None => Ok(()),
+        Some(i) => Err(Failure::new(
+            DagStatus::DAG_INVALID_ARGUMENT,
+            format!("{arg}[{i}] is beyond ±{MAX_COORDINATE:e}; scale the polytopes down"),
+        )),
+    }
 }
 
 /// Copies a flat `x, y, z, x, y, z, …` array of `len` doubles into vertices.

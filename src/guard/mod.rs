@@ -18,7 +18,9 @@ use crate::robot::puma560::{limit_violations, point_jacobian, DOF};
 use crate::Vec3;
 use std::fmt;
 
-/// Why a call was refused. Every variant leaves [`Data`] unchanged.
+/// Why a call was refused. Every variant leaves the state [`Data`] carries between samples
+/// (its impedance memory) unchanged; [`Error::Overflow`] alone is found after the kinematics,
+/// so `Data::frames` then hold the refused sample's.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Error {
     /// A slice argument has the wrong number of elements.
@@ -41,6 +43,11 @@ pub enum Error {
     InvalidTimeStep(f64),
     /// A configuration value is out of range.
     InvalidConfig(&'static str),
+    /// Every input is finite but the result is not: joint velocities or `1/dt` so large (say
+    /// 1e300 rad/s, a subnormal `dt`) that `ḋ`, `ḟ` or `f̈` overflow, or gains so large that
+    /// `F` does. Refused rather than returned, so a NaN never reaches the output or the filter
+    /// memory (where it would stay for every later sample).
+    Overflow,
 }
 
 impl fmt::Display for Error {
@@ -52,6 +59,11 @@ impl fmt::Display for Error {
             Error::NonFinite { arg, index } => write!(f, "{arg}[{index}] is not a finite number"),
             Error::InvalidTimeStep(dt) => write!(f, "time step must be finite and > 0, got {dt}"),
             Error::InvalidConfig(why) => write!(f, "invalid configuration: {why}"),
+            Error::Overflow => write!(
+                f,
+                "the inputs are finite but the result overflows: joint velocities or 1/dt \
+                 (or the gains) are too large"
+            ),
         }
     }
 }
@@ -113,8 +125,9 @@ pub fn joint_array(arg: &'static str, v: &[f64]) -> Result<[f64; DOF], Error> {
 /// One control sample: torque corrections for joint angles `q1, q2` (rad) and velocities
 /// `dq1, dq2` (rad/s) of arms 1 and 2, `dt` seconds after the previous sample.
 ///
-/// Errors (wrong lengths, non-finite values, `dt ≤ 0`) leave `data` untouched. Joint angles
-/// beyond the limits are reported in [`Output::limit_warning`] and computed anyway.
+/// Errors (wrong lengths, non-finite values, `dt ≤ 0`, [`Error::Overflow`]) leave the
+/// impedance state untouched. Joint angles beyond the limits are reported in
+/// [`Output::limit_warning`] and computed anyway.
 pub fn step(
     model: &Model,
     data: &mut Data,
@@ -153,7 +166,6 @@ pub fn step(
         sep.collision,
         dt,
     );
-    data.impedance = next;
 
     // Eq. 22: arm 1 is pushed along n21 = −n12, arm 2 along n12; eq. 25: Δτ = Jᵀ Δf.
     let df1: Vec3 = -n12 * rep.force;
@@ -161,7 +173,7 @@ pub fn step(
     let t1 = j1.transpose() * df1;
     let t2 = j2.transpose() * df2;
     let (m1, m2) = (limit_violations(&q1), limit_violations(&q2));
-    Ok(Output {
+    let out = Output {
         dtau1: t1.into(),
         dtau2: t2.into(),
         distance: sep.distance,
@@ -179,7 +191,25 @@ pub fn step(
         limit_mask2: m2,
         gjk_calls: sep.gjk_calls,
         gjk_iterations: sep.gjk_iterations,
-    })
+    };
+    if !(is_finite(&out) && next.prev_d_rate.is_finite() && next.ddf.is_finite()) {
+        return Err(Error::Overflow);
+    }
+    data.impedance = next;
+    Ok(out)
+}
+
+fn is_finite(o: &Output) -> bool {
+    let r = &o.repulsion;
+    o.dtau1
+        .iter()
+        .chain(&o.dtau2)
+        .chain(&o.p1)
+        .chain(&o.p2)
+        .chain(&o.normal)
+        .chain(&[o.distance, o.distance_rate, o.penetration_depth])
+        .chain(&[r.z, r.f, r.df, r.ddf, r.d_accel, r.force])
+        .all(|x| x.is_finite())
 }
 
 /// The minimum distance for joint angles `q1, q2` only; the impedance state is not touched.
