@@ -15,7 +15,9 @@
 //!   contact) has no predecessor and gives `f̈ = 0`. `τ = 0` disables the smoothing.
 //! * `F` is clamped to `[0, force_cap]`: the guard only ever pushes the arms apart (a negative
 //!   damper or inertia term never pulls them together) and stays finite as `d → 0`. Inside a
-//!   collision `F = force_cap`, the largest repulsion the configuration allows.
+//!   collision `F = force_cap`, the largest repulsion the configuration allows, and so it is
+//!   wherever the spring term alone reaches it (`k1 f ≥ force_cap`), so F is continuous at
+//!   contact onset.
 
 use super::model::GuardConfig;
 
@@ -117,7 +119,12 @@ pub fn evaluate(
     };
     let g = &cfg.gains;
     let raw_force = g.k1 * f + g.k2 * df + g.k3 * ddf;
-    let force = if contact {
+    // Within the spring's own saturation distance (k1 f ≥ force_cap: about 12 mm with the
+    // defaults) the law is pinned at the cap as in contact. Otherwise the negative inertia
+    // term, which grows like ḋ²/d³, overwhelms the spring and damper in the last few tenths
+    // of a millimetre and the clamp drops F to 0 just before contact (500 → 0 → 500 N along
+    // the scenario-A sweep; tests/contact.rs).
+    let force = if contact || g.k1 * f >= cfg.force_cap {
         cfg.force_cap
     } else {
         raw_force.clamp(0.0, cfg.force_cap)
