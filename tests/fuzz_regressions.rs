@@ -6,9 +6,22 @@
 #[path = "../fuzz/src/harness.rs"]
 mod harness;
 
+use std::cell::Cell;
 use std::path::Path;
 
+thread_local! {
+    static PANICS: Cell<usize> = const { Cell::new(0) };
+}
+
+/// Replays `target`'s kept inputs. libFuzzer treats any panic as a crash, even one the C ABI
+/// or the FMI layer catches and turns into a status; a panic hook counting this thread's
+/// panics makes the replay as strict.
 fn replay(target: &str, run: fn(&[u8])) -> usize {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        PANICS.with(|p| p.set(p.get() + 1));
+        default(info);
+    }));
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz");
     let mut n = 0;
     for dir in ["regressions", "corpus"] {
@@ -21,6 +34,7 @@ fn replay(target: &str, run: fn(&[u8])) -> usize {
             let bytes = std::fs::read(f).unwrap();
             eprintln!("replaying {}", f.display());
             run(&bytes);
+            assert_eq!(PANICS.with(Cell::get), 0, "{} panicked", f.display());
             n += 1;
         }
     }
@@ -39,7 +53,7 @@ fn guard_step_inputs() {
 
 #[test]
 fn fmi_sequence_inputs() {
-    replay("fmi_sequence", harness::fmi_sequence);
+    assert!(replay("fmi_sequence", harness::fmi_sequence) > 0);
 }
 
 /// The first polytope crash: `a` held a non-finite value and `b` a length of 20 doubles. The
@@ -106,4 +120,29 @@ fn overflowing_steps_are_refused_and_leave_the_state() {
     let b = guard::step(&model, &mut twin, 1e-3, &q1, &slower, &q2, &dq).unwrap();
     assert_eq!(a, b, "a refused step changed the guard's state");
     assert!(a.repulsion.ddf.is_finite() && a.repulsion.force.is_finite());
+}
+
+/// The first FMI crash: a finite `arm2.base.x` near 1e300 made every coarse bound and GJK
+/// distance infinite, no link pair was selected and the distance query indexed its bodies
+/// with `usize::MAX / n` (a panic, caught at the FMI boundary as `fmi2Error`). Base positions
+/// beyond ±1000 m are now an invalid configuration.
+#[test]
+fn far_away_bases_are_an_invalid_configuration() {
+    use dual_arm_guard::guard::{Error, GuardConfig, Model};
+    use dual_arm_guard::robot::puma560::BasePose;
+    for x in [1e300, -1e6, 1000.5] {
+        let cfg = GuardConfig {
+            base2: BasePose::new(x, 0.6, 0.0, 0.0),
+            ..GuardConfig::default()
+        };
+        assert!(
+            matches!(Model::new(cfg), Err(Error::InvalidConfig(_))),
+            "{x}"
+        );
+    }
+    let cfg = GuardConfig {
+        base2: BasePose::new(1000.0, 0.6, 0.0, 0.0),
+        ..GuardConfig::default()
+    };
+    assert!(Model::new(cfg).is_ok());
 }

@@ -320,6 +320,10 @@ pub fn guard_step(data: &[u8]) {
             inp.wild(-1.0, 1.0),
             inp.wild(-0.5, 0.5),
         ];
+        if sel & 0x40 != 0 {
+            // Far-apart but accepted cells: the bound is ±1000 m.
+            cfg.base2_position[0] *= 1e3;
+        }
         cfg.base2_yaw = inp.wild(-4.0, 4.0);
     }
     if sel & 2 != 0 {
@@ -334,6 +338,7 @@ pub fn guard_step(data: &[u8]) {
         && cfg.ddf_time_constant >= 0.0
         && finite(&cfg.base1_position)
         && finite(&cfg.base2_position)
+        && cfg.base2_position.iter().all(|c| c.abs() <= 1e3)
         && cfg.base1_yaw.is_finite()
         && cfg.base2_yaw.is_finite()
         && cfg.mode <= DAG_MODE_ALL_PAIRS;
@@ -687,7 +692,12 @@ struct Vars {
     real_outputs: Vec<u32>,
 }
 
-fn vars() -> Vars {
+fn vars() -> &'static Vars {
+    static V: std::sync::OnceLock<Vars> = std::sync::OnceLock::new();
+    V.get_or_init(make_vars)
+}
+
+fn make_vars() -> Vars {
     let all = variables();
     let of = |k: Kind| -> Vec<u32> {
         all.iter()
@@ -708,8 +718,10 @@ fn vars() -> Vars {
 }
 
 fn vr_of(name: &str) -> u32 {
-    variables()
-        .into_iter()
+    static ALL: std::sync::OnceLock<Vec<dual_arm_guard::fmi2::variables::Variable>> =
+        std::sync::OnceLock::new();
+    ALL.get_or_init(variables)
+        .iter()
         .find(|v| v.name == name)
         .unwrap_or_else(|| panic!("no variable {name}"))
         .vr
@@ -737,7 +749,8 @@ fn get_reals(c: fmi2Component, vrs: &[u32]) -> (fmi2Status, Vec<f64>) {
 pub fn fmi_sequence(data: &[u8]) {
     let mut inp = Input::new(data);
     let v = vars();
-    let guid_c = CString::new(guid()).expect("no NUL in the GUID");
+    static GUID: std::sync::OnceLock<CString> = std::sync::OnceLock::new();
+    let guid_c = GUID.get_or_init(|| CString::new(guid()).expect("no NUL in the GUID"));
     let wrong_guid = c"{00000000-0000-0000-0000-000000000000}";
     let mut slots: [Option<Fmu>; 2] = [None, None];
     let (vr_d, vr_f, vr_cap, vr_col) = (

@@ -8,6 +8,12 @@ use crate::robot::links::{LinkGeometry, PUMA560_LINKS};
 use crate::robot::puma560::{BasePose, DOF};
 use crate::Vec3;
 
+/// Largest base-position and body-vertex coordinate magnitude (m). Far beyond any work cell,
+/// and far below where squared distances and GJK's simplex volumes overflow: with a base at
+/// 1e300 m every coarse bound and GJK distance was infinite, no link pair was ever selected
+/// and the distance query indexed out of bounds.
+pub const MAX_COORDINATE: f64 = 1e3;
+
 /// How the minimum distance between the arms is found.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum DistanceMode {
@@ -112,6 +118,12 @@ impl GuardConfig {
         if !self.base1.is_finite() || !self.base2.is_finite() {
             return Err(Error::InvalidConfig("base poses must be finite"));
         }
+        let near = |b: &BasePose| b.position.iter().all(|c| c.abs() <= MAX_COORDINATE);
+        if !near(&self.base1) || !near(&self.base2) {
+            return Err(Error::InvalidConfig(
+                "base positions must be within ±1000 m of the origin",
+            ));
+        }
         Ok(())
     }
 }
@@ -173,6 +185,14 @@ impl Model {
             }
             if b.vertices.iter().any(|v| !v.iter().all(|c| c.is_finite())) {
                 return Err(Error::InvalidConfig("body vertices must be finite"));
+            }
+            if b.vertices
+                .iter()
+                .any(|v| v.iter().any(|c| c.abs() > MAX_COORDINATE))
+            {
+                return Err(Error::InvalidConfig(
+                    "body vertices must be within ±1000 m of their frame",
+                ));
             }
         }
         if bodies.len() > u16::MAX as usize {
