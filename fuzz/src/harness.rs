@@ -159,7 +159,7 @@ pub fn polytope_distance(data: &[u8]) {
     let status = unsafe { dag_polytope_distance(pa, a_len, pb, b_len, pout) };
 
     use DagStatus::*;
-    let bad_len = |n: usize| n == 0 || !n.is_multiple_of(3);
+    let bad_len = |n: usize| n == 0 || n % 3 != 0;
     let expected = if pa.is_null() || pb.is_null() || pout.is_null() {
         DAG_NULL_POINTER
     } else if bad_len(a_len) || bad_len(b_len) {
@@ -268,7 +268,7 @@ impl Drop for Handle {
 }
 
 fn new_guard(cfg: &DagConfig) -> (DagStatus, Handle) {
-    let mut h: *mut DagGuard = ptr::dangling_mut();
+    let mut h: *mut DagGuard = ptr::NonNull::dangling().as_ptr();
     // SAFETY: valid pointers to a config and a handle slot.
     let s = unsafe { dag_guard_new(cfg, &mut h) };
     (s, Handle(h))
