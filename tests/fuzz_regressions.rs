@@ -146,3 +146,22 @@ fn far_away_bases_are_an_invalid_configuration() {
     };
     assert!(Model::new(cfg).is_ok());
 }
+
+/// A guard-step crash: `dag_guard_distance` with a NaN angle and an unknown mode returned
+/// `DAG_INVALID_ARGUMENT`; the documented check order reports non-finite values first.
+#[test]
+fn guard_distance_reports_non_finite_values_before_the_mode() {
+    use dual_arm_guard::ffi::*;
+    let mut cfg: DagConfig = unsafe { std::mem::zeroed() };
+    let mut g: *mut DagGuard = std::ptr::null_mut();
+    let (q1, q2) = ([f64::NAN; 6], [0.0; 6]);
+    let mut out = DagSeparation::default();
+    // SAFETY: valid pointers; the handle is freed below.
+    unsafe {
+        assert_eq!(dag_config_default(&mut cfg), DagStatus::DAG_OK);
+        assert_eq!(dag_guard_new(&cfg, &mut g), DagStatus::DAG_OK);
+        let s = dag_guard_distance(g, q1.as_ptr(), q2.as_ptr(), 2, &mut out);
+        dag_guard_free(g);
+        assert_eq!(s, DagStatus::DAG_NON_FINITE);
+    }
+}

@@ -397,6 +397,9 @@ pub unsafe extern "C" fn dag_guard_distance(
         if out.is_null() {
             return Err(Failure::null("out"));
         }
+        // Non-finite values before other ranges (the mode): the module's check order.
+        guard::joint_array("q1", &q1)?;
+        guard::joint_array("q2", &q2)?;
         let mode = mode_from_c(mode, "mode")?;
         let s = guard::distance_only(&g.model, &mut g.data, &q1, &q2, mode)?;
         let c = DagSeparation {
