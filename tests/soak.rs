@@ -147,30 +147,18 @@ struct Stats {
 
 fn check(o: &Output, cap: f64, what: &str) {
     let r = &o.repulsion;
-    let reals = o
+    // No collect: an allocation per step would fill AddressSanitizer's quarantine.
+    let all_finite = o
         .dtau1
         .iter()
         .chain(&o.dtau2)
         .chain(&o.p1)
         .chain(&o.p2)
         .chain(&o.normal)
-        .chain(&[
-            o.distance,
-            o.distance_rate,
-            o.penetration_depth,
-            r.z,
-            r.f,
-            r.df,
-            r.ddf,
-            r.d_accel,
-            r.force,
-        ])
-        .copied()
-        .collect::<Vec<_>>();
-    assert!(
-        reals.iter().all(|x| x.is_finite()),
-        "{what}: non-finite output {o:?}"
-    );
+        .chain(&[o.distance, o.distance_rate, o.penetration_depth])
+        .chain(&[r.z, r.f, r.df, r.ddf, r.d_accel, r.force])
+        .all(|x| x.is_finite());
+    assert!(all_finite, "{what}: non-finite output {o:?}");
     assert!(
         o.distance >= 0.0 && o.penetration_depth >= 0.0,
         "{what}: {o:?}"
@@ -224,10 +212,15 @@ fn soak(name: &str, n: usize, seed: u64, mut step: impl FnMut(&mut Walk, f64, bo
         rss1 / 1024
     );
     assert_eq!(live1, live0, "{name}: the heap grew by {} B", live1 - live0);
-    // Nothing is allocated, so any growth beyond page-level noise is a leak outside the
-    // Rust allocator.
+    // The live heap is exact; RSS also catches leaks outside the Rust allocator. Under
+    // AddressSanitizer freed blocks sit in its quarantine: `cargo xtask soak` bounds it and
+    // raises the slack (DAG_SOAK_RSS_SLACK_MB).
+    let slack_mb: u64 = std::env::var("DAG_SOAK_RSS_SLACK_MB")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(8);
     assert!(
-        rss1 <= rss0 + (8 << 20),
+        rss1 <= rss0 + (slack_mb << 20),
         "{name}: RSS grew from {rss0} to {rss1}"
     );
     assert!(stats.contacts > 0, "{name}: the walk must reach contacts");

@@ -180,8 +180,11 @@ pub fn soak(rest: &[String]) -> Result<(), String> {
     )
     .env(
         "ASAN_OPTIONS",
-        "detect_leaks=1:halt_on_error=1:abort_on_error=1",
+        "detect_leaks=1:halt_on_error=1:abort_on_error=1:quarantine_size_mb=16",
     )
+    // A bounded quarantine keeps RSS meaningful: freed blocks (the FMU's event log lines)
+    // otherwise pile up to 256 MiB and read as growth.
+    .env("DAG_SOAK_RSS_SLACK_MB", "48")
     .env("DAG_SOAK_STEPS", steps.to_string());
     run(&mut cmd)
 }
