@@ -356,6 +356,9 @@ pub fn guard_step(data: &[u8]) {
     }
     assert_eq!(status, DagStatus::DAG_OK, "dag_guard_new refused {cfg:?}");
     let (_, twin) = new_guard(&cfg);
+    // Whether an accepted wild step may have left huge (finite) filter memory, which can make
+    // even a tame step overflow until the filter decays or a reset.
+    let mut wild_memory = false;
 
     for _ in 0..64 {
         if inp.is_empty() {
@@ -379,6 +382,7 @@ pub fn guard_step(data: &[u8]) {
                     assert_eq!(dag_guard_reset(g.0), DagStatus::DAG_OK);
                     assert_eq!(dag_guard_reset(twin.0), DagStatus::DAG_OK);
                 }
+                wild_memory = false;
             }
             1 => {
                 let (q1, q2) = (joints(&mut inp, -4.0, 4.0), joints(&mut inp, -4.0, 4.0));
@@ -464,7 +468,7 @@ pub fn guard_step(data: &[u8]) {
                 };
                 // Tame inputs (drawn from the plain ranges) on the default configuration can
                 // never overflow, so only wild ones may be refused as out of range.
-                let tame = !wild && sel & 1 == 0;
+                let tame = !wild && sel & 1 == 0 && !wild_memory;
                 if expected == DagStatus::DAG_OK && tame {
                     assert_eq!(s, DagStatus::DAG_OK, "tame step refused");
                 } else if expected == DagStatus::DAG_OK {
@@ -483,6 +487,7 @@ pub fn guard_step(data: &[u8]) {
                     continue;
                 }
                 check_output(&out, cfg.force_cap);
+                wild_memory |= wild;
                 let mut twin_out = DagOutput::default();
                 // SAFETY: as above.
                 let st = unsafe {
