@@ -45,9 +45,9 @@ impl From<guard::Error> for Failure {
             guard::Error::WrongLength { .. } => DagStatus::DAG_WRONG_LENGTH,
             guard::Error::NonFinite { .. } => DagStatus::DAG_NON_FINITE,
             guard::Error::InvalidTimeStep(dt) if !dt.is_finite() => DagStatus::DAG_NON_FINITE,
-            guard::Error::InvalidTimeStep(_) | guard::Error::InvalidConfig(_) => {
-                DagStatus::DAG_INVALID_ARGUMENT
-            }
+            guard::Error::InvalidTimeStep(_)
+            | guard::Error::InvalidConfig(_)
+            | guard::Error::Overflow => DagStatus::DAG_INVALID_ARGUMENT,
         };
         Self::new(status, e.to_string())
     }
@@ -128,11 +128,8 @@ pub(super) unsafe fn joints(p: *const f64, arg: &str) -> Result<[f64; DAG_DOF], 
     Ok(a)
 }
 
-/// Copies a flat `x, y, z, x, y, z, …` array of `len` doubles into vertices.
-///
-/// # Safety
-/// `p` is non-NULL and points to `len` readable doubles.
-pub(super) unsafe fn vertices(p: *const f64, len: usize, arg: &str) -> Result<Vec<Vec3>, Failure> {
+/// Checks that `len` doubles can be a vertex array (non-zero, a multiple of 3).
+pub(super) fn vertex_len(len: usize, arg: &str) -> Result<(), Failure> {
     if len == 0 {
         return Err(Failure::new(
             DagStatus::DAG_WRONG_LENGTH,
@@ -151,6 +148,35 @@ pub(super) unsafe fn vertices(p: *const f64, len: usize, arg: &str) -> Result<Ve
             format!("{arg} length {len} cannot be the size of an array"),
         ));
     }
+    Ok(())
+}
+
+/// Largest polytope coordinate magnitude the C ABI accepts: GJK's signed volumes multiply
+/// three coordinate differences, which stays finite below about 1e102.
+pub(super) const MAX_COORDINATE: f64 = 1e100;
+
+/// Refuses vertices with a coordinate beyond ±[`MAX_COORDINATE`] (after the finiteness check,
+/// as the check order wants non-finite values reported first).
+pub(super) fn coordinate_range(vs: &[Vec3], arg: &str) -> Result<(), Failure> {
+    match vs
+        .iter()
+        .flat_map(|v| v.iter())
+        .position(|x| x.abs() > MAX_COORDINATE)
+    {
+        None => Ok(()),
+        Some(i) => Err(Failure::new(
+            DagStatus::DAG_INVALID_ARGUMENT,
+            format!("{arg}[{i}] is beyond ±{MAX_COORDINATE:e}; scale the polytopes down"),
+        )),
+    }
+}
+
+/// Copies a flat `x, y, z, x, y, z, …` array of `len` doubles into vertices.
+///
+/// # Safety
+/// `p` is non-NULL and points to `len` readable doubles.
+pub(super) unsafe fn vertices(p: *const f64, len: usize, arg: &str) -> Result<Vec<Vec3>, Failure> {
+    vertex_len(len, arg)?;
     let mut out = Vec::with_capacity(len / 3);
     for k in 0..len / 3 {
         let mut v = [0.0; 3];

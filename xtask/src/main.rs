@@ -7,6 +7,7 @@
 mod bench;
 mod ffi;
 mod fmu;
+mod harden;
 mod paper;
 mod setup;
 mod util;
@@ -20,6 +21,9 @@ cargo xtask <command>
   fmu             build fmu/DualArmGuard.fmu (also: cargo fmu)
   paper [ARGS]    build the FMU and co-simulate the paper's scenarios (also: cargo paper)
   header [--check] regenerate include/dual_arm_guard.h with cbindgen (--check: fail if stale)
+  bench [--quick | --report-only]  run the criterion benches and write BENCHMARKS.md
+  fuzz [TARGET...] [--time S] [--jobs N]  run the cargo-fuzz targets (default 600 s each)
+  soak [--steps N] 10^6 random steps per mode under AddressSanitizer
   setup           install system packages and the Python venv only";
 
 fn main() -> ExitCode {
@@ -32,6 +36,8 @@ fn main() -> ExitCode {
         Some("paper") => paper::run(rest),
         Some("header") => ffi::header(rest.iter().any(|a| a == "--check")),
         Some("setup") => setup::all(),
+        Some("fuzz") => harden::fuzz(rest),
+        Some("soak") => harden::soak(rest),
         Some("help") | Some("-h") | Some("--help") | None => {
             println!("{HELP}");
             Ok(())
@@ -54,5 +60,6 @@ fn test() -> Result<(), String> {
     util::cargo(&["test", "--workspace", "--release"])?;
     ffi::test()?;
     fmu::test()?;
+    harden::smoke()?;
     Ok(())
 }
