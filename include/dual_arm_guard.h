@@ -49,7 +49,9 @@ typedef enum DagStatus {
   DAG_NULL_POINTER = 1,
   /**
    * An argument is out of range: a negative or zero time step, an unknown distance mode, a
-   * configuration value outside its domain.
+   * configuration value outside its domain, finite step inputs whose result would overflow
+   * (joint velocities near 1e300 rad/s, a subnormal time step), polytope coordinates beyond
+   * ±1e100.
    */
   DAG_INVALID_ARGUMENT = 2,
   /**
@@ -398,7 +400,8 @@ enum DagStatus dag_guard_reset(struct DagGuard *guard);
  * the previous sample. Writes `*out`.
  *
  * Never allocates. On failure (`DAG_NULL_POINTER`, `DAG_NON_FINITE` for NaN/inf in any
- * input, `DAG_INVALID_ARGUMENT` for `dt <= 0`) the guard's state and `*out` are unchanged.
+ * input, `DAG_INVALID_ARGUMENT` for `dt <= 0` or finite inputs whose result would overflow)
+ * the guard's state and `*out` are unchanged: a successful call's outputs are all finite.
  * Joint angles beyond the limits are not an error: they set `limit_warning`.
  *
  * # Safety
@@ -436,7 +439,8 @@ enum DagStatus dag_guard_distance(struct DagGuard *guard,
  * interior points allowed), `b` likewise. Writes `*out`. Needs no guard handle.
  *
  * `DAG_WRONG_LENGTH` when a length is 0 or not a multiple of 3, `DAG_NON_FINITE` when a
- * coordinate is NaN or infinite. Allocates a copy of the vertices.
+ * coordinate is NaN or infinite, `DAG_INVALID_ARGUMENT` when one is beyond ±1e100 (where
+ * squared distances and simplex volumes overflow). Allocates a copy of the vertices.
  *
  * # Safety
  * `a` is NULL or points to `a_len` readable doubles, `b` likewise with `b_len`; `out` is NULL

@@ -95,3 +95,89 @@ fn the_counter_sees_allocations_on_the_armed_thread() {
     assert_eq!(v.len(), 3);
     assert!(allocations() > before);
 }
+
+/// One FMU sample — `fmi2SetReal` of the 24 inputs, `fmi2DoStep`, `fmi2GetReal` of the Real
+/// outputs — on an instance without a logger, across contact onset and release.
+#[test]
+fn fmu_sample_path_never_allocates() {
+    use dual_arm_guard::fmi2::functions::{
+        fmi2DoStep, fmi2EnterInitializationMode, fmi2ExitInitializationMode, fmi2FreeInstance,
+        fmi2GetReal, fmi2Instantiate, fmi2SetReal, fmi2SetupExperiment,
+    };
+    use dual_arm_guard::fmi2::types::{
+        fmi2CallbackFunctions, fmi2Status, FMI2_CO_SIMULATION, FMI2_FALSE,
+    };
+    use std::ffi::CString;
+
+    let cb = fmi2CallbackFunctions {
+        logger: None,
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: std::ptr::null_mut(),
+    };
+    let name = CString::new("no-alloc").unwrap();
+    let guid = CString::new(dual_arm_guard::fmi2::variables::guid()).unwrap();
+    // SAFETY: NUL-terminated strings and a callback structure that outlive the call.
+    let c = unsafe {
+        fmi2Instantiate(
+            name.as_ptr(),
+            FMI2_CO_SIMULATION,
+            guid.as_ptr(),
+            std::ptr::null(),
+            &cb,
+            FMI2_FALSE,
+            FMI2_FALSE,
+        )
+    };
+    assert!(!c.is_null());
+    assert_eq!(
+        fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0),
+        fmi2Status::fmi2OK
+    );
+    assert_eq!(fmi2EnterInitializationMode(c), fmi2Status::fmi2OK);
+    assert_eq!(fmi2ExitInitializationMode(c), fmi2Status::fmi2OK);
+    let in_vr: [u32; 24] = std::array::from_fn(|i| i as u32);
+    let out_vr: [u32; 20] = std::array::from_fn(|i| 24 + i as u32);
+    let inputs: Vec<[f64; 24]> = (0..1500)
+        .map(|k| {
+            let (q1, q2) = scenario_a(k as f64 * 0.1 * DEG);
+            let mut u = [0.0; 24];
+            u[0..6].copy_from_slice(&q1);
+            u[6] = 0.26;
+            u[12..18].copy_from_slice(&q2);
+            u
+        })
+        .collect();
+    let mut y = [0.0; 20];
+    let mut contacts = 0;
+    let before = allocations();
+    ARMED.with(|a| a.set(true));
+    for (k, u) in inputs.iter().enumerate() {
+        // SAFETY: `c` is live; the arrays hold as many elements as passed.
+        unsafe {
+            assert_eq!(
+                fmi2SetReal(c, in_vr.as_ptr(), 24, u.as_ptr()),
+                fmi2Status::fmi2OK
+            );
+            assert_eq!(
+                fmi2DoStep(c, k as f64 * 1e-3, 1e-3, FMI2_FALSE),
+                fmi2Status::fmi2OK
+            );
+            assert_eq!(
+                fmi2GetReal(c, out_vr.as_ptr(), 20, y.as_mut_ptr()),
+                fmi2Status::fmi2OK
+            );
+        }
+        contacts += (y[12] == 0.0) as u32;
+    }
+    ARMED.with(|a| a.set(false));
+    let n = allocations() - before;
+    // SAFETY: live instance, not used afterwards.
+    unsafe { fmi2FreeInstance(c) };
+    assert_eq!(n, 0, "{n} allocations on the FMU's sample path");
+    assert!(
+        contacts > 0 && contacts < inputs.len() as u32,
+        "the sweep must enter contact"
+    );
+}

@@ -428,7 +428,9 @@ impl Instance {
         );
         self.values.write_outputs(&out);
         self.time = t + h;
-        if out.collision != was_colliding {
+        // Formatting allocates: only build event messages somebody will receive.
+        let events = self.log.wants(fmi2Status::fmi2OK, Cat::Events);
+        if events && out.collision != was_colliding {
             let what = if out.collision { "begins" } else { "ends" };
             self.log.log(
                 fmi2Status::fmi2OK,
@@ -439,7 +441,7 @@ impl Instance {
                 ),
             );
         }
-        if out.limit_warning != was_limit {
+        if events && out.limit_warning != was_limit {
             let what = if out.limit_warning {
                 "beyond"
             } else {
