@@ -693,3 +693,31 @@ fn epa_timing() {
     let us = start.elapsed().as_secs_f64() * 1e6 / (reps * set.len()) as f64;
     println!("epa intersecting box8 pairs: {us:.3} us/query incl. GJK (checksum {acc:.3})");
 }
+
+#[test]
+fn any_start_direction_gives_the_reference_distance() {
+    // The guard starts GJK along the axis-to-axis vector; the answer must not depend on it.
+    let mut rng = Rng(0x70A4_D5);
+    let cfg = GjkConfig::default();
+    for p in load_pairs() {
+        let centroid = |v: &[Vec3]| v.iter().fold(Vec3::zeros(), |s, x| s + x) / v.len() as f64;
+        let towards = [
+            centroid(&p.b) - centroid(&p.a),
+            rng.direction(),
+            Vec3::zeros(),
+            Vec3::new(f64::NAN, 0.0, 0.0),
+        ];
+        for t in towards {
+            let (r, _) =
+                dual_arm_guard::geometry::gjk::distance_towards(&p.a[..], &p.b[..], &cfg, &t);
+            assert!(
+                (r.distance - p.distance).abs() <= TOL,
+                "{}: {} vs {}",
+                p.class,
+                r.distance,
+                p.distance
+            );
+            assert!(r.intersecting == (p.distance == 0.0) || p.distance <= TOL);
+        }
+    }
+}

@@ -710,8 +710,27 @@ pub fn distance_with_state<A: SupportMap + ?Sized, B: SupportMap + ?Sized>(
     cfg: &GjkConfig,
 ) -> (Proximity, GjkState) {
     // The start `distance` takes from an empty warm state: the support point along x.
+    distance_towards(a, b, cfg, &Vec3::x())
+}
+
+/// [`distance_with_state`] starting from the support point of `a − b` along `toward`, a guess
+/// of the direction from `a` to `b` (e.g. between the two shapes' principal axes).
+///
+/// A start on the facing features usually saves GJK iterations; the result depends only on
+/// the inputs and `toward`, not on any history. A zero or non-finite `toward` starts along x.
+pub fn distance_towards<A: SupportMap + ?Sized, B: SupportMap + ?Sized>(
+    a: &A,
+    b: &B,
+    cfg: &GjkConfig,
+    toward: &Vec3,
+) -> (Proximity, GjkState) {
+    let dir = if toward.norm_squared() > 0.0 && toward.iter().all(|c| c.is_finite()) {
+        *toward
+    } else {
+        Vec3::x()
+    };
     let mut start = Simplex::empty();
-    start.push_unique(support_k(a, b, &Vec3::x()));
+    start.push_unique(support_k(a, b, &dir));
     let (prox, simplex) = gjk(a, b, cfg, start);
     (prox, GjkState { prox, simplex })
 }

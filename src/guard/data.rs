@@ -22,6 +22,9 @@ pub struct Data {
     pub(crate) fresh: [Vec<bool>; 2],
     /// Pair order of the coarse stage: (lower bound, pair index).
     pub(crate) order: Vec<(f64, u32)>,
+    /// Per pair, the vector between the closest points of the two principal axes: where GJK
+    /// starts (recomputed every sample, so not state).
+    pub(crate) toward: Vec<Vec3>,
     /// The impedance law's memory.
     pub impedance: ImpedanceState,
 }
@@ -43,6 +46,7 @@ impl Data {
             vertices: [verts(), verts()],
             fresh: [vec![false; bodies.len()], vec![false; bodies.len()]],
             order: vec![(0.0, 0); model.pair_count()],
+            toward: vec![Vec3::zeros(); model.pair_count()],
             impedance: ImpedanceState::default(),
         }
     }

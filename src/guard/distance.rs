@@ -90,13 +90,15 @@ pub fn coarse_stage(model: &Model, data: &mut Data, mode: DistanceMode) {
         }
         data.fresh[arm].fill(false);
     }
-    if mode == DistanceMode::Hierarchical {
-        // Nested loops rather than k / n, k % n: no integer division per pair.
-        for i in 0..n {
-            for j in 0..n {
-                let k = i * n + j;
-                let b = coarse_bound(&data.coarse[0][i], &data.coarse[1][j]).bound;
-                data.order[k] = (b - PRUNE_MARGIN, k as u32);
+    // Nested loops rather than k / n, k % n: no integer division per pair. Both modes keep
+    // the axis-to-axis direction as GJK's start, so both run the same query on every pair.
+    for i in 0..n {
+        for j in 0..n {
+            let k = i * n + j;
+            let cb = coarse_bound(&data.coarse[0][i], &data.coarse[1][j]);
+            data.toward[k] = cb.c2 - cb.c1;
+            if mode == DistanceMode::Hierarchical {
+                data.order[k] = (cb.bound - PRUNE_MARGIN, k as u32);
             }
         }
     }
@@ -181,10 +183,11 @@ impl Candidate {
         let (i, j) = (pair / n, pair % n);
         data.ensure_vertices(model, 0, i);
         data.ensure_vertices(model, 1, j);
-        let (r, state) = gjk::distance_with_state(
+        let (r, state) = gjk::distance_towards(
             &data.vertices[0][i][..],
             &data.vertices[1][j][..],
             model.gjk_config(),
+            &data.toward[pair],
         );
         self.calls += 1;
         self.iterations = self.iterations.max(r.iterations);
