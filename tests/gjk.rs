@@ -697,7 +697,7 @@ fn epa_timing() {
 #[test]
 fn any_start_direction_gives_the_reference_distance() {
     // The guard starts GJK along the axis-to-axis vector; the answer must not depend on it.
-    let mut rng = Rng(0x70A4_D5);
+    let mut rng = Rng(0x0070_A4D5);
     let cfg = GjkConfig::default();
     for p in load_pairs() {
         let centroid = |v: &[Vec3]| v.iter().fold(Vec3::zeros(), |s, x| s + x) / v.len() as f64;
