@@ -11,8 +11,7 @@ use dual_arm_guard::ffi::{
 };
 use dual_arm_guard::fmi2::functions::*;
 use dual_arm_guard::fmi2::types::*;
-use dual_arm_guard::fmi2::variables::{guid, variables, Kind};
-use std::ffi::CString;
+use dual_arm_guard::fmi2::variables::{variables, Kind};
 
 const STEPS: usize = 1500;
 
@@ -88,34 +87,10 @@ fn fmu_run(seed: u64) -> Vec<u64> {
         .filter(|v| v.signal.kind == Kind::Boolean)
         .map(|v| v.vr)
         .collect();
-    let cb = fmi2CallbackFunctions {
-        logger: None,
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: std::ptr::null_mut(),
-    };
-    let g = CString::new(guid()).unwrap();
-    let name = CString::new(format!("guard{seed}")).unwrap();
     let mut bits = Vec::new();
     // SAFETY: valid strings, callbacks and arrays; the instance is used by this thread only.
     unsafe {
-        let c = fmi2Instantiate(
-            name.as_ptr(),
-            FMI2_CO_SIMULATION,
-            g.as_ptr(),
-            std::ptr::null(),
-            &cb,
-            FMI2_FALSE,
-            FMI2_FALSE,
-        );
-        assert!(!c.is_null());
-        assert_eq!(
-            fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0),
-            fmi2Status::fmi2OK
-        );
-        assert_eq!(fmi2EnterInitializationMode(c), fmi2Status::fmi2OK);
-        assert_eq!(fmi2ExitInitializationMode(c), fmi2Status::fmi2OK);
+        let c = common::fmu_instance(&format!("guard{seed}"));
         let vrs: Vec<u32> = (0..24).collect();
         let (mut r, mut i, mut b) = (
             vec![0.0; reals.len()],

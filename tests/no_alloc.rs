@@ -100,43 +100,10 @@ fn the_counter_sees_allocations_on_the_armed_thread() {
 /// outputs — on an instance without a logger, across contact onset and release.
 #[test]
 fn fmu_sample_path_never_allocates() {
-    use dual_arm_guard::fmi2::functions::{
-        fmi2DoStep, fmi2EnterInitializationMode, fmi2ExitInitializationMode, fmi2FreeInstance,
-        fmi2GetReal, fmi2Instantiate, fmi2SetReal, fmi2SetupExperiment,
-    };
-    use dual_arm_guard::fmi2::types::{
-        fmi2CallbackFunctions, fmi2Status, FMI2_CO_SIMULATION, FMI2_FALSE,
-    };
-    use std::ffi::CString;
+    use dual_arm_guard::fmi2::functions::{fmi2DoStep, fmi2FreeInstance, fmi2GetReal, fmi2SetReal};
+    use dual_arm_guard::fmi2::types::{fmi2Status, FMI2_FALSE};
 
-    let cb = fmi2CallbackFunctions {
-        logger: None,
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: std::ptr::null_mut(),
-    };
-    let name = CString::new("no-alloc").unwrap();
-    let guid = CString::new(dual_arm_guard::fmi2::variables::guid()).unwrap();
-    // SAFETY: NUL-terminated strings and a callback structure that outlive the call.
-    let c = unsafe {
-        fmi2Instantiate(
-            name.as_ptr(),
-            FMI2_CO_SIMULATION,
-            guid.as_ptr(),
-            std::ptr::null(),
-            &cb,
-            FMI2_FALSE,
-            FMI2_FALSE,
-        )
-    };
-    assert!(!c.is_null());
-    assert_eq!(
-        fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0),
-        fmi2Status::fmi2OK
-    );
-    assert_eq!(fmi2EnterInitializationMode(c), fmi2Status::fmi2OK);
-    assert_eq!(fmi2ExitInitializationMode(c), fmi2Status::fmi2OK);
+    let c = common::fmu_instance("no-alloc");
     let in_vr: [u32; 24] = std::array::from_fn(|i| i as u32);
     let out_vr: [u32; 20] = std::array::from_fn(|i| 24 + i as u32);
     let inputs: Vec<[f64; 24]> = (0..1500)

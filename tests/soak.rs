@@ -15,13 +15,12 @@ use dual_arm_guard::ffi::{
 };
 use dual_arm_guard::fmi2::functions::*;
 use dual_arm_guard::fmi2::types::*;
-use dual_arm_guard::fmi2::variables::{guid, variables, Causality, Kind};
+use dual_arm_guard::fmi2::variables::{variables, Causality, Kind};
 use dual_arm_guard::geometry::gjk::GjkConfig;
 use dual_arm_guard::guard::{self, Data, DistanceMode, GuardConfig, Model, Output};
 use dual_arm_guard::robot::puma560::{Q_MAX, Q_MIN};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use std::ffi::CString;
 
 thread_local! {
     /// Live heap bytes of this thread: its allocations minus its frees. Equal before and after
@@ -309,33 +308,7 @@ fn fmu_exported_functions() {
         .collect();
     let (vr_d, vr_f) = (vr("distance"), vr("force"));
     let col = vr("collision");
-    let cb = fmi2CallbackFunctions {
-        logger: None,
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: std::ptr::null_mut(),
-    };
-    let g = CString::new(guid()).unwrap();
-    // SAFETY: NUL-terminated strings and a valid callback structure.
-    let c = unsafe {
-        fmi2Instantiate(
-            c"soak".as_ptr(),
-            FMI2_CO_SIMULATION,
-            g.as_ptr(),
-            std::ptr::null(),
-            &cb,
-            FMI2_FALSE,
-            FMI2_FALSE,
-        )
-    };
-    assert!(!c.is_null());
-    assert_eq!(
-        fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0),
-        fmi2Status::fmi2OK
-    );
-    assert_eq!(fmi2EnterInitializationMode(c), fmi2Status::fmi2OK);
-    assert_eq!(fmi2ExitInitializationMode(c), fmi2Status::fmi2OK);
+    let c = common::fmu_instance("soak");
     let inputs: Vec<u32> = (0..24).collect();
     let mut t = 0.0;
     let mut out = vec![0.0; outputs.len()];
