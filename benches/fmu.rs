@@ -6,16 +6,10 @@ mod common;
 
 use common::scenario_a_configs;
 use criterion::{criterion_group, criterion_main, Criterion};
-use dual_arm_guard::fmi2::functions::{
-    fmi2DoStep, fmi2EnterInitializationMode, fmi2ExitInitializationMode, fmi2FreeInstance,
-    fmi2GetReal, fmi2Instantiate, fmi2SetReal, fmi2SetupExperiment,
-};
-use dual_arm_guard::fmi2::types::{
-    fmi2CallbackFunctions, fmi2Component, fmi2Status, FMI2_CO_SIMULATION, FMI2_FALSE,
-};
-use dual_arm_guard::fmi2::variables::{guid, DEFAULT_CONFIG};
+use dual_arm_guard::fmi2::functions::{fmi2DoStep, fmi2FreeInstance, fmi2GetReal, fmi2SetReal};
+use dual_arm_guard::fmi2::types::{fmi2Component, fmi2Status, FMI2_FALSE};
+use dual_arm_guard::fmi2::variables::DEFAULT_CONFIG;
 use dual_arm_guard::guard::{self, Data, Model};
-use std::ffi::CString;
 use std::hint::black_box;
 
 const H: f64 = 1e-3;
@@ -39,37 +33,7 @@ fn inputs() -> Vec<[f64; 24]> {
 
 /// An initialised co-simulation instance (no logger: the sample path logs nothing then).
 fn instance() -> fmi2Component {
-    let cb = fmi2CallbackFunctions {
-        logger: None,
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: std::ptr::null_mut(),
-    };
-    let (name, id) = (
-        CString::new("bench").unwrap(),
-        CString::new(guid()).unwrap(),
-    );
-    // SAFETY: NUL-terminated strings and a valid callback structure that outlive the call.
-    let c = unsafe {
-        fmi2Instantiate(
-            name.as_ptr(),
-            FMI2_CO_SIMULATION,
-            id.as_ptr(),
-            std::ptr::null(),
-            &cb,
-            FMI2_FALSE,
-            FMI2_FALSE,
-        )
-    };
-    assert!(!c.is_null(), "fmi2Instantiate");
-    assert_eq!(
-        fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0),
-        fmi2Status::fmi2OK
-    );
-    assert_eq!(fmi2EnterInitializationMode(c), fmi2Status::fmi2OK);
-    assert_eq!(fmi2ExitInitializationMode(c), fmi2Status::fmi2OK);
-    c
+    common::fmu_instance("bench")
 }
 
 fn fmu(c: &mut Criterion) {

@@ -5,7 +5,7 @@
 use dual_arm_guard::geometry::primitives::Coarse;
 use dual_arm_guard::guard::Body;
 use dual_arm_guard::robot::links::{CoarseSpec, PUMA560_LINKS};
-use dual_arm_guard::robot::puma560::{DOF, Q_MAX, Q_MIN};
+use dual_arm_guard::robot::puma560::DOF;
 use dual_arm_guard::Vec3;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -21,36 +21,13 @@ pub fn criterion() -> criterion::Criterion {
         .configure_from_args()
 }
 
-/// splitmix64, the generator the tests use: deterministic and dependency-free.
-pub struct Rng(pub u64);
-
-impl Rng {
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    pub fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit()
-    }
-
-    pub fn config(&mut self) -> [f64; DOF] {
-        let mut q = [0.0; DOF];
-        for i in 0..DOF {
-            q[i] = self.range(Q_MIN[i], Q_MAX[i]);
-        }
-        q
-    }
-}
-
-pub const DEG: f64 = std::f64::consts::PI / 180.0;
+// The tests' helpers (the splitmix64 generator, the in-process FMU instance), so benches and
+// tests draw the same configurations from one definition.
+#[path = "../../tests/common/mod.rs"]
+mod tests_common;
+// Each bench binary uses its own subset of them.
+#[allow(unused_imports)]
+pub use tests_common::{fmu_instance, Rng, DEG};
 
 pub type Config = ([f64; DOF], [f64; DOF]);
 
