@@ -8,52 +8,9 @@ use dual_arm_guard::geometry::segment;
 use dual_arm_guard::Vec3;
 
 mod common;
-use common::Rng;
+use common::{load_pairs, Pair, Rng};
 
 const TOL: f64 = 1e-9;
-
-struct Pair {
-    class: String,
-    kind: Option<String>,
-    a: Vec<Vec3>,
-    b: Vec<Vec3>,
-    distance: f64,
-}
-
-fn load_pairs() -> Vec<Pair> {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/polytope_pairs.json"
-    );
-    let text = std::fs::read_to_string(path).expect("reference data present");
-    let json: serde_json::Value = serde_json::from_str(&text).expect("valid json");
-    let pts = |v: &serde_json::Value| -> Vec<Vec3> {
-        v.as_array()
-            .expect("vertex list")
-            .iter()
-            .map(|p| {
-                let c = p.as_array().expect("xyz");
-                Vec3::new(
-                    c[0].as_f64().expect("x"),
-                    c[1].as_f64().expect("y"),
-                    c[2].as_f64().expect("z"),
-                )
-            })
-            .collect()
-    };
-    json["pairs"]
-        .as_array()
-        .expect("pairs")
-        .iter()
-        .map(|p| Pair {
-            class: p["class"].as_str().expect("class").to_string(),
-            kind: p["kind"].as_str().map(str::to_string),
-            a: pts(&p["a"]),
-            b: pts(&p["b"]),
-            distance: p["distance"].as_f64().expect("distance"),
-        })
-        .collect()
-}
 
 /// Independent containment check: `x` is in `conv(v)` to `tol` iff no direction separates
 /// it, i.e. `max_v n·v ≥ n·x − tol` for every unit `n`; sampled with many directions.

@@ -70,26 +70,6 @@ pub const CLASSES: [&str; 7] = [
 
 /// The 1200 reference pairs of `tests/data/polytope_pairs.json`, grouped by class.
 pub fn load_pairs() -> Vec<PairSet> {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/polytope_pairs.json"
-    );
-    let text = std::fs::read_to_string(path).expect("reference data present");
-    let json: serde_json::Value = serde_json::from_str(&text).expect("valid json");
-    let pts = |v: &serde_json::Value| -> Vec<Vec3> {
-        v.as_array()
-            .expect("vertex list")
-            .iter()
-            .map(|p| {
-                let c = p.as_array().expect("xyz");
-                Vec3::new(
-                    c[0].as_f64().expect("x"),
-                    c[1].as_f64().expect("y"),
-                    c[2].as_f64().expect("z"),
-                )
-            })
-            .collect()
-    };
     let mut sets: Vec<PairSet> = CLASSES
         .iter()
         .map(|&class| PairSet {
@@ -97,22 +77,16 @@ pub fn load_pairs() -> Vec<PairSet> {
             pairs: Vec::new(),
         })
         .collect();
-    for p in json["pairs"].as_array().expect("pairs") {
-        let class = p["class"].as_str().expect("class");
-        let name = if class == "touching/intersecting" {
-            p["kind"].as_str().expect("kind")
-        } else {
-            class
+    for p in tests_common::load_pairs() {
+        let name = match (p.class.as_str(), p.kind.as_deref()) {
+            ("touching/intersecting", Some(kind)) => kind,
+            (class, _) => class,
         };
         let set = sets
             .iter_mut()
             .find(|s| s.class == name)
             .unwrap_or_else(|| panic!("unknown class {name}"));
-        set.pairs.push((
-            pts(&p["a"]),
-            pts(&p["b"]),
-            p["distance"].as_f64().expect("distance"),
-        ));
+        set.pairs.push((p.a, p.b, p.distance));
     }
     assert!(sets.iter().all(|s| !s.pairs.is_empty()));
     sets

@@ -123,3 +123,48 @@ pub fn fmu_instance(name: &str) -> dual_arm_guard::fmi2::types::fmi2Component {
     assert_eq!(fmi2ExitInitializationMode(c), fmi2Status::fmi2OK);
     c
 }
+
+/// One reference pair of `tests/data/polytope_pairs.json`.
+pub struct Pair {
+    pub class: String,
+    pub kind: Option<String>,
+    pub a: Vec<Vec3>,
+    pub b: Vec<Vec3>,
+    pub distance: f64,
+}
+
+/// The 1200 reference pairs with their independently computed exact distances.
+pub fn load_pairs() -> Vec<Pair> {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/polytope_pairs.json"
+    );
+    let text = std::fs::read_to_string(path).expect("reference data present");
+    let json: serde_json::Value = serde_json::from_str(&text).expect("valid json");
+    let pts = |v: &serde_json::Value| -> Vec<Vec3> {
+        v.as_array()
+            .expect("vertex list")
+            .iter()
+            .map(|p| {
+                let c = p.as_array().expect("xyz");
+                Vec3::new(
+                    c[0].as_f64().expect("x"),
+                    c[1].as_f64().expect("y"),
+                    c[2].as_f64().expect("z"),
+                )
+            })
+            .collect()
+    };
+    json["pairs"]
+        .as_array()
+        .expect("pairs")
+        .iter()
+        .map(|p| Pair {
+            class: p["class"].as_str().expect("class").to_string(),
+            kind: p["kind"].as_str().map(str::to_string),
+            a: pts(&p["a"]),
+            b: pts(&p["b"]),
+            distance: p["distance"].as_f64().expect("distance"),
+        })
+        .collect()
+}
