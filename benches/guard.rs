@@ -8,6 +8,7 @@ mod common;
 use common::{custom_output_dir, random_configs, refined_bodies, scenario_a_configs, Config};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use dual_arm_guard::guard::{self, distance, impedance, Data, DistanceMode, GuardConfig, Model};
+use dual_arm_guard::robot::dynamics::inverse_effective_mass;
 use dual_arm_guard::robot::puma560::{forward_kinematics, point_jacobian, Frames, DOF};
 use dual_arm_guard::Vec3;
 use nalgebra::{Matrix3x6, Vector6};
@@ -63,6 +64,7 @@ fn assert_modes_agree(hier: &Model, all: &Model, configs: &[Config]) {
 
 /// What the Jacobian and impedance stages consume, precomputed per configuration.
 struct Staged {
+    q: [[f64; DOF]; 2],
     frames: [Frames; 2],
     frame1: usize,
     frame2: usize,
@@ -76,6 +78,7 @@ fn stage_all(m: &Model, configs: &[Config]) -> Vec<Staged> {
         .map(|(q1, q2)| {
             let sep = distance::distance(m, &mut data, q1, q2, m.config().mode);
             Staged {
+                q: [*q1, *q2],
                 frames: data.frames,
                 frame1: m.bodies()[sep.body1].frame,
                 frame2: m.bodies()[sep.body2].frame,
@@ -174,7 +177,7 @@ fn table2(c: &mut Criterion) {
                             fk(d, k);
                             distance::coarse_stage(m, d, mode);
                         },
-                        |d| distance::fine_stage(m, d, mode),
+                        |d| distance::fine_stage(m, d, mode, 0.0),
                     )
                 })
             });
@@ -236,20 +239,24 @@ fn table2(c: &mut Criterion) {
                 let k = i % n;
                 i += 1;
                 let (s, (j1, j2, rate)) = (&staged[k], &jac[k]);
-                let (rep, next) = impedance::evaluate(
-                    &cfg,
-                    &state,
-                    black_box(s.sep.distance),
-                    *rate,
-                    s.sep.collision,
-                    DT,
-                );
-                state = next;
+                let sample = impedance::Sample {
+                    d: black_box(s.sep.distance),
+                    d_rate: *rate,
+                    contact: s.sep.collision,
+                    dt: DT,
+                };
                 let n12: Vec3 = s.sep.normal;
-                black_box((
-                    j1.transpose() * (-n12 * rep.force),
-                    j2.transpose() * (n12 * rep.force),
-                ))
+                let (w1, w2) = (j1.transpose() * -n12, j2.transpose() * n12);
+                // The effective mass is part of the law's cost wherever it acts.
+                let mass = if impedance::needs_effective_mass(&cfg, sample.d, sample.contact) {
+                    1.0 / (inverse_effective_mass(&s.q[0], &w1)
+                        + inverse_effective_mass(&s.q[1], &w2))
+                } else {
+                    f64::INFINITY
+                };
+                let (rep, next) = impedance::evaluate(&cfg, &state, &sample, mass);
+                state = next;
+                black_box((w1 * rep.force, w2 * rep.force))
             })
         });
         g.finish();

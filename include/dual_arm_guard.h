@@ -135,6 +135,12 @@ typedef struct DagConfig {
    * Distance mode of `dag_guard_step`. Default `DAG_MODE_HIERARCHICAL`.
    */
   DagDistanceMode mode;
+  /**
+   * Largest ratio of the damper's per-sample gain and the inertia term's added mass to the
+   * arms' effective mass along the normal, >= 0 (0 turns the bounds off). Default 0.5. See
+   * the Rust `GuardConfig::mass_ratio_limit`.
+   */
+  double mass_ratio_limit;
 } DagConfig;
 
 /**
@@ -221,6 +227,24 @@ typedef struct DagOutput {
    * Most GJK iterations of any call this step.
    */
   uint32_t gjk_iterations;
+  /**
+   * Factor in [0, 1] the damper and inertia terms were scaled by to keep the sampled loop
+   * stable (1: the paper's law unchanged).
+   */
+  double damping_scale;
+  /**
+   * Further factor in [0, 1] on the inertia term, keeping its added mass bounded.
+   */
+  double inertia_scale;
+  /**
+   * The arms' effective mass along the normal (kg), where the bounds needed it; `INFINITY`
+   * otherwise.
+   */
+  double effective_mass;
+  /**
+   * Link pairs sharing the force: 1 unless another pair is within 12 mm of the closest.
+   */
+  uint32_t blended_pairs;
 } DagOutput;
 
 /**

@@ -3,7 +3,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="DualArmGuard"
-  guid="{b0f6e23e-4cf6-5bf7-f0d3-de7a884059f4}"
+  guid="{9bded882-5e95-aa40-0678-30221742f483}"
   description="Mutual collision guard for two PUMA 560 arms: joint torque corrections from a virtual impedance on the arms' minimum distance"
   version="0.1.0"
   generationTool="dual-arm-guard 0.1.0"
@@ -30,6 +30,7 @@
     <Unit name="N.m.s2"><BaseUnit kg="1" m="2"/></Unit>
     <Unit name="m"><BaseUnit m="1"/></Unit>
     <Unit name="N"><BaseUnit kg="1" m="1" s="-2"/></Unit>
+    <Unit name="1"><BaseUnit/></Unit>
   </UnitDefinitions>
   <LogCategories>
     <Category name="logEvents" description="Collision and joint-limit flags switching on or off"/>
@@ -279,6 +280,22 @@
     <ScalarVariable name="ddf_time_constant" valueReference="59" description="Time constant of the first-order low-pass on the differenced f'' (&gt;= 0; 0 = no smoothing)" causality="parameter" variability="fixed">
       <Real unit="s" min="0" start="0.2"/>
     </ScalarVariable>
+    <!-- index 61 -->
+    <ScalarVariable name="mass_ratio_limit" valueReference="60" description="Largest ratio of the damper's per-step gain and the inertia term's added mass to the arms' effective mass along the normal (&gt;= 0; 0 = no bound)" causality="parameter" variability="fixed">
+      <Real unit="1" min="0" start="0.5"/>
+    </ScalarVariable>
+    <!-- index 62 -->
+    <ScalarVariable name="damping_scale" valueReference="61" description="Factor in [0, 1] the damper and inertia terms were scaled by to keep the sampled loop stable (1 = the paper's law unchanged)" causality="output" variability="continuous">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- index 63 -->
+    <ScalarVariable name="inertia_scale" valueReference="62" description="Further factor in [0, 1] on the inertia term, keeping its added mass below mass_ratio_limit times the effective mass" causality="output" variability="continuous">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- index 64 -->
+    <ScalarVariable name="blended_pairs" valueReference="63" description="Link pairs sharing the force: 1 unless another pair is within 12 mm of the closest" causality="output" variability="discrete">
+      <Integer/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -307,6 +324,9 @@
       <Unknown index="47" dependencies=""/>
       <Unknown index="48" dependencies=""/>
       <Unknown index="49" dependencies=""/>
+      <Unknown index="62" dependencies=""/>
+      <Unknown index="63" dependencies=""/>
+      <Unknown index="64" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="25"/>
@@ -334,6 +354,9 @@
       <Unknown index="47"/>
       <Unknown index="48"/>
       <Unknown index="49"/>
+      <Unknown index="62"/>
+      <Unknown index="63"/>
+      <Unknown index="64"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

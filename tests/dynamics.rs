@@ -376,3 +376,39 @@ fn forward_dynamics_reports_instead_of_panicking() {
     let tau = [f64::INFINITY; DOF];
     assert!(forward_dynamics(&poses::QN, &[0.0; DOF], &tau, &GRAVITY_ONLY).is_err());
 }
+
+#[test]
+fn inverse_effective_mass_is_the_points_acceleration_per_unit_force() {
+    use dual_arm_guard::robot::dynamics::inverse_effective_mass;
+    use dual_arm_guard::robot::puma560::{frames, point_jacobian, BasePose};
+    use dual_arm_guard::Vec3;
+    let mut rng = Rng(21);
+    for _ in 0..200 {
+        let q = rng.config();
+        let f = frames(&BasePose::ARM1, &q);
+        let link = 2 + (rng.range(0.0, 4.0) as usize).min(3);
+        let p = f.origin[link] + Vec3::new(rng.range(-0.1, 0.1), rng.range(-0.1, 0.1), 0.05);
+        let n = Vec3::new(
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+        )
+        .normalize();
+        let j = point_jacobian(&f, link, &p);
+        let w = j.transpose() * n;
+        // A unit force along n at p, from rest and without gravity: the point's acceleration
+        // along n (no velocity-product terms at rest) is 1/m_n.
+        let tau: [f64; DOF] = w.into();
+        let ddq = forward_dynamics(&q, &[0.0; DOF], &tau, &RIGID).unwrap();
+        let accel = n.dot(&(j * nalgebra::Vector6::from(ddq)));
+        let inv = inverse_effective_mass(&q, &w);
+        assert!(inv > 0.0);
+        assert!(
+            (inv - accel).abs() <= 1e-9 * (1.0 + accel.abs()),
+            "{inv} vs {accel}"
+        );
+        // And the explicit inverse agrees (an LU, not the Cholesky the function uses).
+        let explicit = w.dot(&(mass_matrix(&q).try_inverse().unwrap() * w));
+        assert!((inv - explicit).abs() <= 1e-9 * explicit);
+    }
+}

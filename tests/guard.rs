@@ -223,8 +223,11 @@ fn fd_jacobian(base: &BasePose, q: &[f64; DOF], k: usize, p: &Vec3) -> nalgebra:
     j
 }
 
+/// Δτ against an independent reference: every pair's distance and witness points from a fresh
+/// GJK on the world-frame polytopes, finite-difference Jacobians, and the documented blend
+/// (pairs within `BLEND_REACH` of the minimum share F with weights `exp(−Δd/BLEND_WIDTH)`).
 #[test]
-fn torque_corrections_are_jacobian_transpose_of_the_repulsion() {
+fn torque_corrections_are_jacobian_transpose_of_the_blended_repulsion() {
     let (_, q1, q2) = near_pose();
     let m = Model::new(GuardConfig {
         gains: Gains {
@@ -237,7 +240,9 @@ fn torque_corrections_are_jacobian_transpose_of_the_repulsion() {
     .unwrap();
     let mut data = Data::new(&m);
     let mut rng = Rng(7);
-    for _ in 0..50 {
+    let n = m.bodies().len();
+    let mut shared = 0;
+    for _ in 0..200 {
         let mut a = q1;
         let mut b = q2;
         for i in 0..DOF {
@@ -245,22 +250,61 @@ fn torque_corrections_are_jacobian_transpose_of_the_repulsion() {
             b[i] += rng.range(-0.02, 0.02);
         }
         let out = guard::step(&m, &mut data, 1e-3, &a, &[0.0; 6], &b, &[0.0; 6]).unwrap();
-        assert!(out.repulsion.force > 0.0);
-        let n12 = Vec3::from(out.normal);
-        let (p1, p2) = (Vec3::from(out.p1), Vec3::from(out.p2));
-        let frame = |link: u8| m.bodies().iter().find(|b| b.link == link).unwrap().frame;
-        let j1 = fd_jacobian(&m.config().base1, &a, frame(out.link1), &p1);
-        let j2 = fd_jacobian(&m.config().base2, &b, frame(out.link2), &p2);
-        let t1 = j1.transpose() * (-n12 * out.repulsion.force);
-        let t2 = j2.transpose() * (n12 * out.repulsion.force);
+        assert!(out.repulsion.force > 0.0 && !out.collision);
+        let mut pairs = Vec::new();
+        for i in 0..n {
+            for j in 0..n {
+                let va = data.world_vertices(&m, 0, i).to_vec();
+                let vb = data.world_vertices(&m, 1, j).to_vec();
+                let r = gjk::distance(&va[..], &vb[..], m.gjk_config());
+                pairs.push((i, j, r.distance, r.p1, r.p2));
+            }
+        }
+        let dmin = pairs.iter().map(|p| p.2).fold(f64::INFINITY, f64::min);
+        assert!((dmin - out.distance).abs() < 1e-9);
+        let (mut t1, mut t2, mut total, mut count) = (
+            nalgebra::Vector6::zeros(),
+            nalgebra::Vector6::zeros(),
+            0.0,
+            0,
+        );
+        for &(i, j, d, p1, p2) in &pairs {
+            if d > dmin + guard::BLEND_REACH {
+                continue;
+            }
+            let w = (-(d - dmin) / guard::BLEND_WIDTH).exp();
+            let n12 = (p2 - p1) / d;
+            let j1 = fd_jacobian(&m.config().base1, &a, m.bodies()[i].frame, &p1);
+            let j2 = fd_jacobian(&m.config().base2, &b, m.bodies()[j].frame, &p2);
+            t1 += j1.transpose() * (-n12 * w);
+            t2 += j2.transpose() * (n12 * w);
+            total += w;
+            count += 1;
+        }
+        assert_eq!(out.blended_pairs, count);
+        shared += (count > 1) as u32;
+        let (t1, t2) = (
+            t1 * (out.repulsion.force / total),
+            t2 * (out.repulsion.force / total),
+        );
         for i in 0..DOF {
-            assert!((t1[i] - out.dtau1[i]).abs() < 1e-6 * (1.0 + t1[i].abs()));
-            assert!((t2[i] - out.dtau2[i]).abs() < 1e-6 * (1.0 + t2[i].abs()));
+            assert!(
+                (t1[i] - out.dtau1[i]).abs() < 1e-6 * (1.0 + t1[i].abs()),
+                "{t1} {out:?}"
+            );
+            assert!(
+                (t2[i] - out.dtau2[i]).abs() < 1e-6 * (1.0 + t2[i].abs()),
+                "{t2} {out:?}"
+            );
         }
         // And the analytic Jacobian columns past the carrying link are zero.
+        let p1 = Vec3::from(out.p1);
+        let frame = |link: u8| m.bodies().iter().find(|b| b.link == link).unwrap().frame;
         let jj = point_jacobian(&data.frames[0], frame(out.link1), &p1);
+        let j1 = fd_jacobian(&m.config().base1, &a, frame(out.link1), &p1);
         assert!((jj - j1).norm() < 1e-6);
     }
+    assert!(shared > 0, "no sample shared the force between pairs");
 }
 
 #[test]

@@ -304,6 +304,7 @@ pub fn guard_step(data: &[u8]) {
         base2_position: [0.0; 3],
         base2_yaw: 0.0,
         mode: 0,
+        mass_ratio_limit: 0.0,
     };
     // SAFETY: a valid pointer.
     assert_eq!(unsafe { dag_config_default(&mut cfg) }, DagStatus::DAG_OK);
@@ -325,6 +326,9 @@ pub fn guard_step(data: &[u8]) {
             cfg.base2_position[0] *= 1e3;
         }
         cfg.base2_yaw = inp.wild(-4.0, 4.0);
+        if sel & 0x80 != 0 {
+            cfg.mass_ratio_limit = inp.wild(-0.5, 3.0);
+        }
     }
     if sel & 2 != 0 {
         cfg.mode = [0, 1, 2, u32::MAX][(sel >> 2) as usize % 4];
@@ -341,6 +345,8 @@ pub fn guard_step(data: &[u8]) {
         && cfg.base2_position.iter().all(|c| c.abs() <= 1e3)
         && cfg.base1_yaw.is_finite()
         && cfg.base2_yaw.is_finite()
+        && cfg.mass_ratio_limit.is_finite()
+        && cfg.mass_ratio_limit >= 0.0
         && cfg.mode <= DAG_MODE_ALL_PAIRS;
     let (status, g) = new_guard(&cfg);
     if !valid {

@@ -95,6 +95,10 @@ pub struct DagConfig {
     pub base2_yaw: f64,
     /// Distance mode of `dag_guard_step`. Default `DAG_MODE_HIERARCHICAL`.
     pub mode: DagDistanceMode,
+    /// Largest ratio of the damper's per-sample gain and the inertia term's added mass to the
+    /// arms' effective mass along the normal, >= 0 (0 turns the bounds off). Default 0.5. See
+    /// the Rust `GuardConfig::mass_ratio_limit`.
+    pub mass_ratio_limit: f64,
 }
 
 /// Everything one `dag_guard_step` computes.
@@ -141,6 +145,16 @@ pub struct DagOutput {
     pub gjk_calls: u32,
     /// Most GJK iterations of any call this step.
     pub gjk_iterations: u32,
+    /// Factor in [0, 1] the damper and inertia terms were scaled by to keep the sampled loop
+    /// stable (1: the paper's law unchanged).
+    pub damping_scale: f64,
+    /// Further factor in [0, 1] on the inertia term, keeping its added mass bounded.
+    pub inertia_scale: f64,
+    /// The arms' effective mass along the normal (kg), where the bounds needed it; `INFINITY`
+    /// otherwise.
+    pub effective_mass: f64,
+    /// Link pairs sharing the force: 1 unless another pair is within 12 mm of the closest.
+    pub blended_pairs: u32,
 }
 
 /// The closest pair of links between the arms, from `dag_guard_distance`.
@@ -366,6 +380,10 @@ pub unsafe extern "C" fn dag_guard_step(
             limit_mask2: o.limit_mask2,
             gjk_calls: o.gjk_calls,
             gjk_iterations: o.gjk_iterations,
+            damping_scale: r.damping_scale,
+            inertia_scale: r.inertia_scale,
+            effective_mass: r.effective_mass,
+            blended_pairs: o.blended_pairs,
         };
         // SAFETY: non-NULL (checked) and writable, by contract.
         unsafe { write(out, "out", c) }

@@ -228,6 +228,7 @@ pub(super) fn config_from_c(c: &DagConfig) -> Result<GuardConfig, Failure> {
         ("config.base2_position[1]", c.base2_position[1]),
         ("config.base2_position[2]", c.base2_position[2]),
         ("config.base2_yaw", c.base2_yaw),
+        ("config.mass_ratio_limit", c.mass_ratio_limit),
     ];
     if let Some((name, _)) = scalars.iter().find(|(_, v)| !v.is_finite()) {
         return Err(Failure::non_finite(name));
@@ -250,6 +251,7 @@ pub(super) fn config_from_c(c: &DagConfig) -> Result<GuardConfig, Failure> {
             yaw: c.base2_yaw,
         },
         mode: mode_from_c(c.mode, "config.mode")?,
+        mass_ratio_limit: c.mass_ratio_limit,
     })
 }
 
@@ -269,5 +271,6 @@ pub(super) fn config_to_c(g: &GuardConfig) -> DagConfig {
             DistanceMode::Hierarchical => DAG_MODE_HIERARCHICAL,
             DistanceMode::AllPairs => DAG_MODE_ALL_PAIRS,
         },
+        mass_ratio_limit: g.mass_ratio_limit,
     }
 }

@@ -100,6 +100,7 @@ impl Values {
         c.d0 = self.real(Role::D0);
         c.force_cap = self.real(Role::ForceCap);
         c.ddf_time_constant = self.real(Role::DdfTimeConstant);
+        c.mass_ratio_limit = self.real(Role::MassRatioLimit);
         c.base2.position = [
             self.real(Role::Base2X),
             self.real(Role::Base2Y),
@@ -120,6 +121,9 @@ impl Values {
         self.set_reals(Role::P1, &o.p1);
         self.set_reals(Role::P2, &o.p2);
         self.set_reals(Role::Force, &[o.repulsion.force]);
+        self.set_reals(Role::DampingScale, &[o.repulsion.damping_scale]);
+        self.set_reals(Role::InertiaScale, &[o.repulsion.inertia_scale]);
+        self.integer[Self::signal(Role::BlendedPairs).vr as usize] = o.blended_pairs as i32;
         self.integer[Self::signal(Role::Link1).vr as usize] = o.link1 as i32;
         self.integer[Self::signal(Role::Link2).vr as usize] = o.link2 as i32;
         self.integer[Self::signal(Role::GjkCalls).vr as usize] =
@@ -169,9 +173,10 @@ impl Guard {
     }
 }
 
-/// A step size for the uncommitted initialization step: the guard needs a positive one, and an
-/// unprimed impedance memory (as at initialization) makes the result independent of it.
-const INIT_DT: f64 = 1.0;
+/// The step size of the uncommitted initialization step: the default experiment's. With an
+/// unprimed impedance memory (as at initialization) only the bound on the damper term depends
+/// on it (`mass_ratio_limit`), and the master has not said its step yet.
+pub const INIT_DT: f64 = super::model_description::DEFAULT_EXPERIMENT.2;
 
 /// A saved FMU state (`fmi2FMUstate` points to one).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -216,8 +216,8 @@ fn table_has_consecutive_unique_value_references_and_the_issue_variables() {
     assert_eq!(names.len(), vars.len());
     let count = |c: Causality| vars.iter().filter(|v| v.signal.causality == c).count();
     assert_eq!(count(Causality::Input), 24);
-    assert_eq!(count(Causality::Output), 12 + 1 + 6 + 1 + 3 + 2);
-    assert_eq!(count(Causality::Parameter), 11);
+    assert_eq!(count(Causality::Output), 12 + 1 + 6 + 1 + 3 + 2 + 3);
+    assert_eq!(count(Causality::Parameter), 12);
     for s in signals() {
         assert!(!s.description.is_empty(), "{}", s.name);
         assert_eq!(
@@ -329,8 +329,12 @@ fn fmu_steps_equal_the_rust_api_over_scenario_a() {
         assert_eq!(fmi2DoStep(s.c, t, dt, 1), fmi2Status::fmi2OK);
         let o = guard::step(&model, &mut data, dt, &u[0], &u[1], &u[2], &u[3]).unwrap();
         if k == 0 {
-            // Initialization showed the response to the start inputs without a sample.
-            assert_eq!(before, rust_outputs(&o));
+            // Initialization showed the response to the start inputs without a sample, at the
+            // default experiment's step.
+            let mut fresh = Data::new(&model);
+            let init = super::instance::INIT_DT;
+            let i = guard::step(&model, &mut fresh, init, &u[0], &u[1], &u[2], &u[3]).unwrap();
+            assert_eq!(before, rust_outputs(&i));
         }
         assert_eq!(s.outputs(), rust_outputs(&o), "t = {t}");
         closest = closest.min(o.distance);

@@ -108,6 +108,14 @@ pub enum Role {
     DistanceMode,
     /// Time constant of the f'' low-pass.
     DdfTimeConstant,
+    /// Bound on the damper and inertia terms relative to the effective mass.
+    MassRatioLimit,
+    /// Factor the damper and inertia terms were scaled by.
+    DampingScale,
+    /// Further factor on the inertia term.
+    InertiaScale,
+    /// Link pairs sharing the force.
+    BlendedPairs,
 }
 
 /// How the elements of a vector signal are labelled in descriptions.
@@ -187,8 +195,9 @@ const D: GuardConfig = GuardConfig::DEFAULT;
 /// The defaults the parameters start from.
 pub const DEFAULT_CONFIG: GuardConfig = D;
 
-/// The table. Order: inputs, outputs, parameters; VRs are consecutive from 0 (a test checks).
-pub const SIGNALS: [Signal; 26] = [
+/// The table. Order: inputs, outputs, parameters, then later additions appended so that no VR
+/// moves; VRs are consecutive from 0 (a test checks).
+pub const SIGNALS: [Signal; 30] = [
     Signal {
         name: "arm1.q",
         vr: 0,
@@ -421,6 +430,40 @@ pub const SIGNALS: [Signal; 26] = [
         description: "Time constant of the first-order low-pass on the differenced f'' (>= 0; 0 = no smoothing)",
         ..PARAMETER
     },
+    Signal {
+        name: "mass_ratio_limit",
+        unit: Some("1"),
+        vr: 60,
+        role: Role::MassRatioLimit,
+        start: Some(D.mass_ratio_limit),
+        min: Some(0.0),
+        description: "Largest ratio of the damper's per-step gain and the inertia term's added mass to the arms' effective mass along the normal (>= 0; 0 = no bound)",
+        ..PARAMETER
+    },
+    Signal {
+        name: "damping_scale",
+        unit: Some("1"),
+        vr: 61,
+        role: Role::DampingScale,
+        description: "Factor in [0, 1] the damper and inertia terms were scaled by to keep the sampled loop stable (1 = the paper's law unchanged)",
+        ..OUTPUT
+    },
+    Signal {
+        name: "inertia_scale",
+        unit: Some("1"),
+        vr: 62,
+        role: Role::InertiaScale,
+        description: "Further factor in [0, 1] on the inertia term, keeping its added mass below mass_ratio_limit times the effective mass",
+        ..OUTPUT
+    },
+    Signal {
+        name: "blended_pairs",
+        vr: 63,
+        kind: Kind::Integer,
+        role: Role::BlendedPairs,
+        description: "Link pairs sharing the force: 1 unless another pair is within 12 mm of the closest",
+        ..OUTPUT
+    },
 ];
 
 /// Every signal, in VR order.
@@ -436,7 +479,7 @@ pub const VARIABLE_COUNT: usize = {
 
 /// Units used by the table, with their exponents of the SI base units kg, m, s and of rad,
 /// for `UnitDefinitions`.
-pub const UNITS: [(&str, [i32; 4]); 8] = [
+pub const UNITS: [(&str, [i32; 4]); 9] = [
     ("rad", [0, 0, 0, 1]),
     ("s", [0, 0, 1, 0]),
     ("rad/s", [0, 0, -1, 1]),
@@ -445,6 +488,7 @@ pub const UNITS: [(&str, [i32; 4]); 8] = [
     ("N.m.s2", [1, 2, 0, 0]),
     ("m", [0, 1, 0, 0]),
     ("N", [1, 1, -2, 0]),
+    ("1", [0, 0, 0, 0]),
 ];
 
 /// One scalar FMI variable, expanded from its signal.

@@ -25,6 +25,10 @@ pub struct Data {
     /// Per pair, the vector between the closest points of the two principal axes: where GJK
     /// starts (recomputed every sample, so not state).
     pub(crate) toward: Vec<Vec3>,
+    /// Per pair, the exact distance found by the last fine stage (`INFINITY` where no GJK ran),
+    /// and the witness points: the pairs the step blends.
+    pub(crate) pair_distance: Vec<f64>,
+    pub(crate) pair_points: Vec<(Vec3, Vec3)>,
     /// The impedance law's memory.
     pub impedance: ImpedanceState,
 }
@@ -47,6 +51,8 @@ impl Data {
             fresh: [vec![false; bodies.len()], vec![false; bodies.len()]],
             order: vec![(0.0, 0); model.pair_count()],
             toward: vec![Vec3::zeros(); model.pair_count()],
+            pair_distance: vec![f64::INFINITY; model.pair_count()],
+            pair_points: vec![(Vec3::zeros(), Vec3::zeros()); model.pair_count()],
             impedance: ImpedanceState::default(),
         }
     }

@@ -60,16 +60,48 @@ pub fn distance(
     q2: &[f64; DOF],
     mode: DistanceMode,
 ) -> Separation {
-    forward_kinematics(model.base(0), q1, &mut data.frames[0]);
-    forward_kinematics(model.base(1), q2, &mut data.frames[1]);
-    separation(model, data, mode)
+    distance_within(model, data, q1, q2, mode, 0.0)
 }
 
 /// The minimum distance for the frames already in `data.frames`: [`coarse_stage`] then
 /// [`fine_stage`].
 pub fn separation(model: &Model, data: &mut Data, mode: DistanceMode) -> Separation {
     coarse_stage(model, data, mode);
-    fine_stage(model, data, mode)
+    fine_stage(model, data, mode, 0.0)
+}
+
+/// As [`distance`], and also the exact distance and witness points of every other pair within
+/// `reach` of the minimum, left in `data` for [`pairs_within`].
+pub fn distance_within(
+    model: &Model,
+    data: &mut Data,
+    q1: &[f64; DOF],
+    q2: &[f64; DOF],
+    mode: DistanceMode,
+    reach: f64,
+) -> Separation {
+    forward_kinematics(model.base(0), q1, &mut data.frames[0]);
+    forward_kinematics(model.base(1), q2, &mut data.frames[1]);
+    coarse_stage(model, data, mode);
+    fine_stage(model, data, mode, reach)
+}
+
+/// After [`distance_within`] with `reach` and minimum distance `nearest`: in pair-index order
+/// (the same in both modes), `(body1, body2, distance, p1, p2)` of every pair whose distance is
+/// at most `nearest + reach`.
+pub fn pairs_within<'a>(
+    model: &Model,
+    data: &'a Data,
+    nearest: f64,
+    reach: f64,
+) -> impl Iterator<Item = (usize, usize, f64, Vec3, Vec3)> + 'a {
+    let n = model.bodies().len();
+    data.pair_distance
+        .iter()
+        .zip(&data.pair_points)
+        .enumerate()
+        .filter(move |(_, (d, _))| **d <= nearest + reach)
+        .map(move |(k, (d, (p1, p2)))| (k / n, k % n, *d, *p1, *p2))
 }
 
 /// Stage 1 for the frames in `data.frames`: world-frame coarse models and, in
@@ -124,9 +156,13 @@ fn select_least(order: &mut [(f64, u32)]) -> (f64, u32) {
 }
 
 /// Stage 2 after [`coarse_stage`] with the same `mode`: GJK on the pairs (in bound order while
-/// a bound is below the best exact distance, or on all of them), then the contact direction.
-pub fn fine_stage(model: &Model, data: &mut Data, mode: DistanceMode) -> Separation {
+/// a bound is below the best exact distance plus `reach`, or on all of them), then the contact
+/// direction. Every pair's exact distance is left in `data` (see [`pairs_within`]); a pair
+/// within `reach` of the minimum is always among them, since its bound is below the best
+/// distance plus `reach` at every point of the search.
+pub fn fine_stage(model: &Model, data: &mut Data, mode: DistanceMode, reach: f64) -> Separation {
     let n = model.bodies().len();
+    data.pair_distance.fill(f64::INFINITY);
     let mut best = Candidate::none();
     match mode {
         DistanceMode::AllPairs => {
@@ -137,7 +173,7 @@ pub fn fine_stage(model: &Model, data: &mut Data, mode: DistanceMode) -> Separat
         DistanceMode::Hierarchical => {
             for idx in 0..n * n {
                 let (bound, k) = select_least(&mut data.order[idx..]);
-                if bound >= best.distance {
+                if bound >= best.distance + reach {
                     break;
                 }
                 // In contact (best distance 0) a pair can only win the tie-break, which needs
@@ -192,6 +228,8 @@ impl Candidate {
         self.calls += 1;
         self.iterations = self.iterations.max(r.iterations);
         let d = if r.intersecting { 0.0 } else { r.distance };
+        data.pair_distance[pair] = d;
+        data.pair_points[pair] = (r.p1, r.p2);
         if d < self.distance || (d == self.distance && pair < self.pair) {
             *self = Self {
                 distance: d,

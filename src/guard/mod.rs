@@ -14,8 +14,9 @@ pub use distance::Separation;
 pub use impedance::{ImpedanceState, Repulsion};
 pub use model::{Body, DistanceMode, Gains, GuardConfig, Model};
 
+use crate::robot::dynamics;
 use crate::robot::puma560::{limit_violations, point_jacobian, DOF};
-use crate::Vec3;
+use nalgebra::Vector6;
 use std::fmt;
 
 /// Why a call was refused. Every variant leaves the state [`Data`] carries between samples
@@ -79,13 +80,15 @@ pub struct Output {
     pub dtau2: [f64; DOF],
     /// Minimum distance between the arms (m); 0 in contact.
     pub distance: f64,
-    /// Its rate `ḋ` from the joint velocities (m/s); 0 in contact.
+    /// Its rate `ḋ` from the joint velocities (m/s): where pairs share the force
+    /// ([`Output::blended_pairs`] > 1), their weighted rate (the softmin's); 0 in contact.
     pub distance_rate: f64,
     /// Closest point on arm 1 (world frame, m).
     pub p1: [f64; 3],
     /// Closest point on arm 2 (world frame, m).
     pub p2: [f64; 3],
-    /// Unit direction from arm 1 towards arm 2 of the repulsion (world frame).
+    /// Unit direction from arm 1 towards arm 2 at the closest pair (world frame): the
+    /// repulsion's direction unless the force is shared ([`Output::blended_pairs`] > 1).
     pub normal: [f64; 3],
     /// Link of arm 1 carrying `p1` (2, 3, 4, or 6 for the wrist + gripper).
     pub link1: u8,
@@ -107,6 +110,9 @@ pub struct Output {
     pub gjk_calls: u32,
     /// Most GJK iterations of any call this step.
     pub gjk_iterations: u32,
+    /// Link-body pairs sharing the force: 1 unless another pair is within [`BLEND_REACH`] of
+    /// the closest (see [`BLEND_WIDTH`]).
+    pub blended_pairs: u32,
 }
 
 /// Copies a 6-element slice into an array after checking its length and finiteness.
@@ -145,33 +151,55 @@ pub fn step(
         return Err(Error::InvalidTimeStep(dt));
     }
     let cfg = model.config();
-    let sep = distance::distance(model, data, &q1, &q2, cfg.mode);
+    let sep = distance::distance_within(model, data, &q1, &q2, cfg.mode, BLEND_REACH);
     let bodies = model.bodies();
-    let j1 = point_jacobian(&data.frames[0], bodies[sep.body1].frame, &sep.p1);
-    let j2 = point_jacobian(&data.frames[1], bodies[sep.body2].frame, &sep.p2);
-    let n12 = sep.normal;
-    let v1 = j1 * nalgebra::Vector6::from(dq1);
-    let v2 = j2 * nalgebra::Vector6::from(dq2);
-    let d_rate = if sep.collision {
-        0.0
+    let (v1, v2) = (Vector6::from(dq1), Vector6::from(dq2));
+    // Per unit of F: the joint torques on each arm, and ḋ.
+    let (mut w1, mut w2, mut d_rate, mut blended) = (Vector6::zeros(), Vector6::zeros(), 0.0, 0);
+    if sep.collision || sep.distance <= 0.0 {
+        // In contact the distance is pinned at 0 and the force is along the penetration normal.
+        let j1 = point_jacobian(&data.frames[0], bodies[sep.body1].frame, &sep.p1);
+        let j2 = point_jacobian(&data.frames[1], bodies[sep.body2].frame, &sep.p2);
+        w1 = j1.transpose() * -sep.normal;
+        w2 = j2.transpose() * sep.normal;
+        blended = 1;
     } else {
-        n12.dot(&(v2 - v1))
-    };
+        let mut total = 0.0;
+        for (b1, b2, d, p1, p2) in distance::pairs_within(model, data, sep.distance, BLEND_REACH) {
+            let weight = (-(d - sep.distance) / BLEND_WIDTH).exp();
+            let n = (p2 - p1) / d;
+            let j1 = point_jacobian(&data.frames[0], bodies[b1].frame, &p1);
+            let j2 = point_jacobian(&data.frames[1], bodies[b2].frame, &p2);
+            d_rate += weight * n.dot(&(j2 * v2 - j1 * v1));
+            w1 += j1.transpose() * (-n * weight);
+            w2 += j2.transpose() * (n * weight);
+            total += weight;
+            blended += 1;
+        }
+        d_rate /= total;
+        w1 /= total;
+        w2 /= total;
+    }
 
-    let (rep, next) = impedance::evaluate(
-        cfg,
-        &data.impedance,
-        sep.distance,
+    let sample = impedance::Sample {
+        d: sep.distance,
         d_rate,
-        sep.collision,
+        contact: sep.collision,
         dt,
-    );
+    };
+    let effective_mass = if impedance::needs_effective_mass(cfg, sep.distance, sep.collision) {
+        1.0 / (dynamics::inverse_effective_mass(&q1, &w1)
+            + dynamics::inverse_effective_mass(&q2, &w2))
+    } else {
+        f64::INFINITY
+    };
+    let (rep, next) = impedance::evaluate(cfg, &data.impedance, &sample, effective_mass);
 
-    // Eq. 22: arm 1 is pushed along n21 = −n12, arm 2 along n12; eq. 25: Δτ = Jᵀ Δf.
-    let df1: Vec3 = -n12 * rep.force;
-    let df2: Vec3 = n12 * rep.force;
-    let t1 = j1.transpose() * df1;
-    let t2 = j2.transpose() * df2;
+    // Eq. 22 and 25: arm 1 is pushed along n21 = −n12, arm 2 along n12, Δτ = Jᵀ Δf; near a tie
+    // each pair takes its weight's share of F.
+    let t1 = w1 * rep.force;
+    let t2 = w2 * rep.force;
+    let n12 = sep.normal;
     let (m1, m2) = (limit_violations(&q1), limit_violations(&q2));
     let out = Output {
         dtau1: t1.into(),
@@ -191,6 +219,7 @@ pub fn step(
         limit_mask2: m2,
         gjk_calls: sep.gjk_calls,
         gjk_iterations: sep.gjk_iterations,
+        blended_pairs: blended,
     };
     if !(is_finite(&out) && next.prev_d_rate.is_finite() && next.ddf.is_finite()) {
         return Err(Error::Overflow);
@@ -198,6 +227,23 @@ pub fn step(
     data.impedance = next;
     Ok(out)
 }
+
+/// Width (m) of the blend between pairs that are about equally close.
+///
+/// The paper's law acts at the single closest pair. Where two pairs are about equally close (a
+/// link's end next to its neighbour's, as at the elbow) the closest one changes from sample to
+/// sample, and with it `ḋ`, the normal and the Jacobians; the damper and inertia terms, which
+/// grow like `1/d²`, turn each change into a force step of hundreds of newtons, and the arms
+/// chatter along the tie (scenario A at 18 mm: F swinging between 120 and 500 N every few
+/// samples for as long as the arms stay there). So every pair within [`BLEND_REACH`] of the
+/// minimum takes a share `exp(−(d_k − d_min)/BLEND_WIDTH)` (normalised) of the force and of
+/// `ḋ`: the softmin's gradient, continuous in the configuration. An isolated closest pair —
+/// every other pair more than `BLEND_REACH` further away — gets all of it, the paper's law.
+pub const BLEND_WIDTH: f64 = 1e-3;
+
+/// Pairs further than this from the minimum (m) take no share: their weight would be below
+/// `exp(−12)` ≈ 6e-6.
+pub const BLEND_REACH: f64 = 12.0 * BLEND_WIDTH;
 
 fn is_finite(o: &Output) -> bool {
     let r = &o.repulsion;

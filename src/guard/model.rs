@@ -72,6 +72,15 @@ pub struct GuardConfig {
     /// low frequencies (with 10 ms the arms are thrown into contact within a quarter second in
     /// the paper's scenarios). 0.2 s keeps the inertia term's slow shaping and removes that.
     pub ddf_time_constant: f64,
+    /// Largest ratio `β` (dimensionless, ≥ 0; 0 turns the bounds off) of the damper and inertia
+    /// terms' demands to the arms' effective mass along the normal `m_n`: the damper's
+    /// per-sample gain `c·dt` and the inertia term's added mass `|k3|/d²` are each held at or
+    /// below `β m_n` by scaling those terms down near contact (see `guard::impedance`).
+    ///
+    /// Default 0.5. Both grow like `1/d²`: with the paper's gains, at 1 ms, scenario A chattered
+    /// between 0 and 500 N from sample to sample and crept into contact. `β = 1` would cancel
+    /// the normal approach speed in one sample; 0.5 leaves margin for model error.
+    pub mass_ratio_limit: f64,
     /// Base of arm 1 in the world.
     pub base1: BasePose,
     /// Base of arm 2 in the world.
@@ -93,6 +102,7 @@ impl GuardConfig {
         d0: 0.40,
         force_cap: 500.0,
         ddf_time_constant: 0.2,
+        mass_ratio_limit: 0.5,
         base1: BasePose::ARM1,
         base2: BasePose::ARM2,
         mode: DistanceMode::Hierarchical,
@@ -113,6 +123,11 @@ impl GuardConfig {
         if !(self.ddf_time_constant.is_finite() && self.ddf_time_constant >= 0.0) {
             return Err(Error::InvalidConfig(
                 "ddf_time_constant must be finite and >= 0",
+            ));
+        }
+        if !(self.mass_ratio_limit.is_finite() && self.mass_ratio_limit >= 0.0) {
+            return Err(Error::InvalidConfig(
+                "mass_ratio_limit must be finite and >= 0",
             ));
         }
         if !self.base1.is_finite() || !self.base2.is_finite() {

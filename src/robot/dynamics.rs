@@ -237,6 +237,19 @@ pub fn mass_matrix(q: &[f64; DOF]) -> Matrix6<f64> {
     (m + m.transpose()) * 0.5
 }
 
+/// `wᵀ M(q)⁻¹ w` for a joint-space vector `w`. With `w = Jᵀ n`, `J` a point's Jacobian and `n`
+/// a unit direction, it is the inverse of the arm's effective mass at that point along `n`
+/// (the operational-space inertia, Khatib 1987): how fast a unit force there accelerates the
+/// point along `n`.
+pub fn inverse_effective_mass(q: &[f64; DOF], w: &Vector6<f64>) -> f64 {
+    // M is positive definite (the reflected motor inertias alone make it so); if rounding ever
+    // says otherwise, report the point as infinitely mobile, the conservative answer.
+    match mass_matrix(q).cholesky() {
+        Some(c) => w.dot(&c.solve(w)).max(0.0),
+        None => f64::INFINITY,
+    }
+}
+
 /// Coriolis and centripetal torque `C(q, q̇) q̇`, without gravity or friction (toolbox `coriolis`
 /// times `q̇`).
 pub fn coriolis_vector(q: &[f64; DOF], dq: &[f64; DOF]) -> [f64; DOF] {

@@ -54,6 +54,8 @@ def test_fmu_replays_the_harness_guard_exactly(harness_csv):
     params = {"k1": guard["k"][0], "k2": guard["k"][1], "k3": guard["k"][2],
               "d0": guard["d0"], "force_cap": guard["force_cap"],
               "ddf_time_constant": guard["ddf_time_constant"]}
+    if "mass_ratio_limit" in guard:
+        params["mass_ratio_limit"] = guard["mass_ratio_limit"]
     missing = [n for n in params if n not in vr]
     assert not missing, f"the FMU lacks parameters the scenario sets: {missing}"
 

@@ -43,6 +43,7 @@ pub fn create(kind: &BackendKind, config: &GuardConfig) -> Result<Box<dyn GuardB
                 ("d0", c.d0),
                 ("force_cap", c.force_cap),
                 ("ddf_time_constant", c.ddf_time_constant),
+                ("mass_ratio_limit", c.mass_ratio_limit),
                 ("arm2.base.x", c.base2.position[0]),
                 ("arm2.base.y", c.base2.position[1]),
                 ("arm2.base.z", c.base2.position[2]),

@@ -11,6 +11,28 @@ use std::path::Path;
 /// arm is not.
 pub const MINIMUM_HYSTERESIS: f64 = 1e-3;
 
+/// Size (N) of a sample-to-sample force change that counts towards [`force_reversals`].
+pub const REVERSAL_STEP: f64 = 1.0;
+
+/// Chatter of a sampled force: how often it changes direction between two consecutive changes
+/// of more than `step` each (a rise then a fall, or a fall then a rise). A smooth force, however
+/// steep, and a lone step that then decays have none; a force swinging from sample to sample
+/// has one per sample.
+pub fn force_reversals(f: &[f64], step: f64) -> usize {
+    f.windows(3)
+        .filter(|w| {
+            let (a, b) = (w[1] - w[0], w[2] - w[1]);
+            a.abs() > step && b.abs() > step && a * b < 0.0
+        })
+        .count()
+}
+
+/// Length (s) of the final stretch a run must be still in to end [`Summary::at_rest`], and the
+/// largest joint speed (rad/s) that counts as still.
+pub const REST_WINDOW: f64 = 1.0;
+/// See [`REST_WINDOW`].
+pub const REST_SPEED: f64 = 1e-3;
+
 /// Local minima of `x(t)` below `below`, with hysteresis `h`, as `(index, value)`.
 ///
 /// A minimum is the lowest value between the signal's fall by more than `h` from a running
@@ -71,6 +93,12 @@ pub struct Summary {
     pub oscillations: usize,
     /// Largest tracking error of any joint of either arm at the end of the run (rad).
     pub final_error: f64,
+    /// Whether every joint of both arms moved slower than [`REST_SPEED`] over the last
+    /// [`REST_WINDOW`] of the run.
+    pub at_rest: bool,
+    /// [`force_reversals`] of the guard's force at its samples over the run (with
+    /// [`REVERSAL_STEP`]).
+    pub force_reversals: usize,
     /// Largest repulsion the guard produced (N).
     pub max_force: f64,
     /// Mean and largest wall time of one guard call (s).
@@ -107,6 +135,16 @@ impl Summary {
             .map(|(a, j)| (last.q[a][j] - last.qd[a][j]).abs())
             .fold(0.0, f64::max);
         let n = trace.guard_times.len().max(1) as f64;
+        let window = (REST_WINDOW / sc.dt).round() as usize;
+        let at_rest = r[r.len().saturating_sub(window)..]
+            .iter()
+            .all(|x| x.dq.iter().flatten().all(|v| v.abs() < REST_SPEED));
+        // The force as sampled: between samples the held value would hide a swing.
+        let forces: Vec<f64> = r
+            .iter()
+            .filter(|x| x.sampled)
+            .map(|x| x.guard.force)
+            .collect();
         Summary {
             name: sc.name.clone(),
             guarded: sc.guard.apply,
@@ -117,6 +155,8 @@ impl Summary {
             first_contact: first.map(|x| x.t),
             oscillations: local_minima(&d, sc.guard.d0, MINIMUM_HYSTERESIS).len(),
             final_error,
+            at_rest,
+            force_reversals: force_reversals(&forces, REVERSAL_STEP),
             max_force: r.iter().map(|x| x.guard.force).fold(0.0, f64::max),
             guard_mean: trace.guard_times.iter().sum::<f64>() / n,
             guard_p99: {
@@ -138,7 +178,7 @@ pub fn table(rows: &[Summary]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{:<17} {:>5} {:>6} {:>9} {:>7} {:>9} {:>7} {:>5} {:>9} {:>8} {:>9} {:>8} {:>8} {:>6}",
+        "{:<17} {:>5} {:>6} {:>9} {:>7} {:>9} {:>7} {:>5} {:>9} {:>4} {:>8} {:>6} {:>9} {:>8} {:>8} {:>6}",
         "run",
         "guard",
         "comm",
@@ -148,7 +188,9 @@ pub fn table(rows: &[Summary]) -> String {
         "links",
         "osc",
         "err[deg]",
+        "rest",
         "F_max[N]",
+        "F_rev",
         "step[us]",
         "p99[us]",
         "max[us]",
@@ -166,7 +208,7 @@ pub fn table(rows: &[Summary]) -> String {
         };
         let _ = writeln!(
             s,
-            "{:<17} {:>5} {:>4}ms {:>9.1} {:>7.3} {:>9} {:>3}-{:<3} {:>5} {:>9.2} {:>8.1} {:>9.1} {:>8.1} {:>8.1} {:>6}",
+            "{:<17} {:>5} {:>4}ms {:>9.1} {:>7.3} {:>9} {:>3}-{:<3} {:>5} {:>9.2} {:>4} {:>8.1} {:>6} {:>9.1} {:>8.1} {:>8.1} {:>6}",
             r.name,
             if r.guarded { "on" } else { "off" },
             (r.comm_step * 1e3).round(),
@@ -177,7 +219,9 @@ pub fn table(rows: &[Summary]) -> String {
             r.links.1,
             r.oscillations,
             r.final_error.to_degrees(),
+            if r.at_rest { "yes" } else { "no" },
             r.max_force,
+            r.force_reversals,
             r.guard_mean * 1e6,
             r.guard_p99 * 1e6,
             r.guard_max * 1e6,
@@ -251,6 +295,29 @@ mod tests {
                 0.1 + 0.05 * (-decay * t).exp() * (2.0 * std::f64::consts::PI * cycles * t).cos()
             })
             .collect()
+    }
+
+    #[test]
+    fn force_reversals_count_swings_not_ramps_or_lone_steps() {
+        let ramp: Vec<f64> = (0..100).map(|i| 5.0 * i as f64).collect();
+        assert_eq!(force_reversals(&ramp, 1.0), 0);
+        // A step of 100 N that then decays: one reversal at most, at the step's top.
+        let step: Vec<f64> = (0..100)
+            .map(|i| {
+                if i < 50 {
+                    10.0
+                } else {
+                    10.0 + 100.0 * (-(i as f64 - 50.0) / 5.0).exp()
+                }
+            })
+            .collect();
+        assert!(force_reversals(&step, 1.0) <= 1);
+        // 0, 500, 0, 500, …: one per interior sample.
+        let swing: Vec<f64> = (0..100).map(|i| 500.0 * (i % 2) as f64).collect();
+        assert_eq!(force_reversals(&swing, 1.0), 98);
+        // Wiggles below the step do not count.
+        let small: Vec<f64> = (0..100).map(|i| 0.5 * (i % 2) as f64).collect();
+        assert_eq!(force_reversals(&small, 1.0), 0);
     }
 
     #[test]

@@ -19,7 +19,7 @@
 //! | `arm1_deg`, `arm2_deg` | each arm's initial (and held) joint angles |
 //! | `motions` | list of `{arm: 1|2, joint: 1..6, from_deg, to_deg, start, end, profile}` |
 //! | `controller` | `{kp: [6], kd: [6]}`, the same for both arms (N·m/rad, N·m·s/rad) |
-//! | `guard` | `{apply, k: [k1,k2,k3], d0, force_cap, ddf_time_constant, comm_step}` |
+//! | `guard` | `{apply, k: [k1,k2,k3], d0, force_cap, ddf_time_constant, mass_ratio_limit (optional, default 0.5), comm_step}` |
 //! | `friction` | whether the plant includes the drives' joint friction |
 //!
 //! `profile` is `"ramp"` (constant velocity from `start` to `end`, the team's choice for
@@ -110,6 +110,8 @@ pub struct GuardParams {
     pub force_cap: f64,
     /// Low-pass time constant of `f̈` (s).
     pub ddf_time_constant: f64,
+    /// Bound on the sampled loop gain of the damper and inertia terms (`GuardConfig::mass_ratio_limit`).
+    pub mass_ratio_limit: f64,
     /// Communication step: the guard is sampled every `comm_step` s and its `Δτ` held (s).
     pub comm_step: f64,
 }
@@ -172,6 +174,7 @@ impl Scenario {
             d0: self.guard.d0,
             force_cap: self.guard.force_cap,
             ddf_time_constant: self.guard.ddf_time_constant,
+            mass_ratio_limit: self.guard.mass_ratio_limit,
             ..GuardConfig::default()
         }
     }
@@ -332,6 +335,10 @@ fn from_value(v: &Value) -> Result<Scenario, String> {
         d0: num(g, "d0")?,
         force_cap: num(g, "force_cap")?,
         ddf_time_constant: num(g, "ddf_time_constant")?,
+        mass_ratio_limit: match g.get("mass_ratio_limit") {
+            None => GuardConfig::DEFAULT.mass_ratio_limit,
+            Some(_) => num(g, "mass_ratio_limit")?,
+        },
         comm_step: num(g, "comm_step")?,
     };
     if guard.comm_step < dt {

@@ -103,11 +103,11 @@ fn packaged_model_description_parses_with_every_output_in_the_model_structure() 
         dual_arm_guard::fmi2::variables::VARIABLE_COUNT
     );
     let ms = &md.model_structure;
-    assert_eq!(ms.outputs.unknowns.len(), 25);
+    assert_eq!(ms.outputs.unknowns.len(), 28);
     assert!(ms
         .outputs
         .unknowns
         .iter()
         .all(|u| u.dependencies.is_empty()));
-    assert_eq!(ms.initial_unknowns.unknowns.len(), 25);
+    assert_eq!(ms.initial_unknowns.unknowns.len(), 28);
 }

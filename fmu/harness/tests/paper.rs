@@ -2,6 +2,7 @@
 //! scenario file. The guard in the loop is the FMU when `fmu/DualArmGuard.fmu` has been built
 //! (as `cargo xtask test` does before `cargo test`), else the library's Rust API.
 
+use dual_arm_guard::guard::{self, Data, DistanceMode, GuardConfig, Model};
 use dual_arm_guard::robot::puma560::{frames, BasePose};
 use dual_arm_guard_harness::backend::{self, BackendKind};
 use dual_arm_guard_harness::report::Summary;
@@ -66,11 +67,56 @@ fn a_with_spring_only_avoids_contact_but_rings() {
 }
 
 #[test]
-fn a_with_paper_impedance_avoids_contact_without_ringing() {
+fn a_with_paper_impedance_avoids_contact_without_ringing_or_chatter() {
     let (_, s) = run("A_impedance");
     assert!(!s.collision && s.min_distance > 0.0, "{s:?}");
     assert_eq!(s.oscillations, 1, "{s:?}");
     assert_eq!(s.limit_mask, [0, 0], "a joint went past its limit");
+    // The sampled force does not swing from sample to sample (before the damper and inertia
+    // terms were bounded by the arms' effective mass, and the force shared between equally
+    // close pairs, this run had over 3000 such reversals of up to 470 N and crept into contact).
+    assert!(s.force_reversals <= 5, "{s:?}");
+    assert!(s.at_rest, "{s:?}");
+}
+
+/// "Ending near the plan" cannot hold in this cell: the plan's end is inside the other arm. The
+/// guarded runs end where the physics says: at rest, clear of the other arm, at the pose where
+/// the guard's spring balances the controller's pull — the same for (6,0,0) and (6,100,−15),
+/// because the damper and inertia terms vanish at rest.
+#[test]
+fn a_plan_ends_inside_the_other_arm_and_the_guarded_runs_rest_at_the_force_balance() {
+    let (spring, ss) = run("A_spring");
+    let (imp, si) = run("A_impedance");
+    let sc = &imp.scenario;
+    let model = Model::new(GuardConfig::default()).unwrap();
+    let mut data = Data::new(&model);
+    let [q, _, _] = sc.plan(sc.duration);
+    let end =
+        guard::distance_only(&model, &mut data, &q[0], &q[1], DistanceMode::AllPairs).unwrap();
+    assert!(end.collision, "the plan's end is free: {end:?}");
+    // From the first contact angle (59°) on, every planned pose overlaps the other arm.
+    for deg in [60.0f64, 90.0, 120.0, 150.0] {
+        let mut q1 = sc.q0[0];
+        q1[0] = deg.to_radians();
+        let s = guard::distance_only(&model, &mut data, &q1, &sc.q0[1], DistanceMode::AllPairs)
+            .unwrap();
+        assert!(s.collision, "plan pose at {deg} deg is free");
+    }
+    assert!(ss.at_rest && si.at_rest, "{ss:?} {si:?}");
+    let (a, b) = (spring.records.last().unwrap(), imp.records.last().unwrap());
+    assert!(
+        a.d_true > 0.01 && (a.d_true - b.d_true).abs() < 1e-4,
+        "{a:?} {b:?}"
+    );
+    for arm in 0..2 {
+        for j in 0..6 {
+            let diff = (a.q[arm][j] - b.q[arm][j]).abs().to_degrees();
+            assert!(
+                diff < 0.05,
+                "arm {arm} joint {j}: rest poses differ by {diff} deg"
+            );
+        }
+    }
 }
 
 #[test]

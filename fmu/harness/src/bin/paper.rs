@@ -89,7 +89,12 @@ fn run(args: &[String]) -> Result<(), String> {
     text.push_str(
         "\ncomm: guard communication step; d_min: smallest monitored distance; links: arm-1 link - arm-2 link \
          at first contact (else at d_min); osc: local minima of d below d0 (1 mm hysteresis); err: largest \
-         |q - q_plan| of any joint at the end; step/p99/max: mean, 99th percentile and largest wall time of one guard call.\n",
+         |q - q_plan| of any joint at the end; rest: every joint slower than 1e-3 rad/s over the last second; \
+         F_rev: sample-to-sample reversals of the guard's force by more than 1 N each way (chatter); \
+         step/p99/max: mean, 99th percentile and largest wall time of one guard call.\n\
+         In A the plan's end is inside the other arm (every planned pose from 60 deg on overlaps it), so a \
+         collision-free run cannot end on it: the guarded runs come to rest where the guard's push balances the \
+         controller's pull.\n",
     );
     text.push_str("\nfiles:\n");
     for t in &traces {
