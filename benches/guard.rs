@@ -64,7 +64,6 @@ fn assert_modes_agree(hier: &Model, all: &Model, configs: &[Config]) {
 
 /// What the Jacobian and impedance stages consume, precomputed per configuration.
 struct Staged {
-    q: [[f64; DOF]; 2],
     frames: [Frames; 2],
     frame1: usize,
     frame2: usize,
@@ -78,7 +77,6 @@ fn stage_all(m: &Model, configs: &[Config]) -> Vec<Staged> {
         .map(|(q1, q2)| {
             let sep = distance::distance(m, &mut data, q1, q2, m.config().mode);
             Staged {
-                q: [*q1, *q2],
                 frames: data.frames,
                 frame1: m.bodies()[sep.body1].frame,
                 frame2: m.bodies()[sep.body2].frame,
@@ -249,8 +247,8 @@ fn table2(c: &mut Criterion) {
                 let (w1, w2) = (j1.transpose() * -n12, j2.transpose() * n12);
                 // The effective mass is part of the law's cost wherever it acts.
                 let mass = if impedance::needs_effective_mass(&cfg, sample.d, sample.contact) {
-                    1.0 / (inverse_effective_mass(&s.q[0], &w1)
-                        + inverse_effective_mass(&s.q[1], &w2))
+                    1.0 / (inverse_effective_mass(&s.frames[0], &w1)
+                        + inverse_effective_mass(&s.frames[1], &w2))
                 } else {
                     f64::INFINITY
                 };

@@ -378,6 +378,30 @@ fn forward_dynamics_reports_instead_of_panicking() {
 }
 
 #[test]
+fn mass_matrix_from_frames_equals_the_newton_euler_columns_at_any_base() {
+    use dual_arm_guard::robot::dynamics::mass_matrix_from_frames;
+    use dual_arm_guard::robot::puma560::{frames, BasePose};
+    let mut rng = Rng(22);
+    for _ in 0..500 {
+        let q = rng.config();
+        let base = BasePose::new(
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+            rng.range(-0.5, 0.5),
+            rng.range(-3.0, 3.0),
+        );
+        let reference = mass_matrix(&q);
+        let fast = mass_matrix_from_frames(&frames(&base, &q));
+        let err = (fast - reference).abs().max();
+        assert!(
+            err < 1e-12 * (1.0 + reference.abs().max()),
+            "q = {q:?}: {err:e}"
+        );
+        assert_eq!(fast, fast.transpose());
+    }
+}
+
+#[test]
 fn inverse_effective_mass_is_the_points_acceleration_per_unit_force() {
     use dual_arm_guard::robot::dynamics::inverse_effective_mass;
     use dual_arm_guard::robot::puma560::{frames, point_jacobian, BasePose};
@@ -401,7 +425,7 @@ fn inverse_effective_mass_is_the_points_acceleration_per_unit_force() {
         let tau: [f64; DOF] = w.into();
         let ddq = forward_dynamics(&q, &[0.0; DOF], &tau, &RIGID).unwrap();
         let accel = n.dot(&(j * nalgebra::Vector6::from(ddq)));
-        let inv = inverse_effective_mass(&q, &w);
+        let inv = inverse_effective_mass(&f, &w);
         assert!(inv > 0.0);
         assert!(
             (inv - accel).abs() <= 1e-9 * (1.0 + accel.abs()),

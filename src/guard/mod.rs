@@ -188,8 +188,8 @@ pub fn step(
         dt,
     };
     let effective_mass = if impedance::needs_effective_mass(cfg, sep.distance, sep.collision) {
-        1.0 / (dynamics::inverse_effective_mass(&q1, &w1)
-            + dynamics::inverse_effective_mass(&q2, &w2))
+        1.0 / (dynamics::inverse_effective_mass(&data.frames[0], &w1)
+            + dynamics::inverse_effective_mass(&data.frames[1], &w2))
     } else {
         f64::INFINITY
     };

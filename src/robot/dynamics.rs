@@ -237,14 +237,49 @@ pub fn mass_matrix(q: &[f64; DOF]) -> Matrix6<f64> {
     (m + m.transpose()) * 0.5
 }
 
-/// `wᵀ M(q)⁻¹ w` for a joint-space vector `w`. With `w = Jᵀ n`, `J` a point's Jacobian and `n`
-/// a unit direction, it is the inverse of the arm's effective mass at that point along `n`
-/// (the operational-space inertia, Khatib 1987): how fast a unit force there accelerates the
-/// point along `n`.
-pub fn inverse_effective_mass(q: &[f64; DOF], w: &Vector6<f64>) -> f64 {
+/// `M(q)` from the arm's frames (any base pose: a rigid base moves every link alike), as the
+/// sum over links of `J_vᵀ m J_v + J_ωᵀ R I Rᵀ J_ω` at their centres of mass plus the motor
+/// inertia: a few hundred flops, against [`mass_matrix`]'s six Newton–Euler passes (the
+/// reference it is tested against). The guard uses it every sample, on frames it already has.
+pub fn mass_matrix_from_frames(frames: &Frames) -> Matrix6<f64> {
+    let mut m = Matrix6::zeros();
+    let z: [Vec3; DOF] = std::array::from_fn(|j| frames.z(j));
+    for link in 0..DOF {
+        // Link `link` is carried by frame `link + 1` and moved by joints 0..=link.
+        let (r, o) = (&frames.rot[link + 1], &frames.origin[link + 1]);
+        let c = r * Vec3::from(COM[link]) + o;
+        let inertia = r * Mat3::from_diagonal(&Vec3::from(INERTIA[link])) * r.transpose();
+        let lin: [Vec3; DOF] = std::array::from_fn(|j| {
+            if j <= link {
+                z[j].cross(&(c - frames.origin[j]))
+            } else {
+                Vec3::zeros()
+            }
+        });
+        let ang: [Vec3; DOF] = std::array::from_fn(|j| inertia * z[j]);
+        for j in 0..=link {
+            for k in j..=link {
+                m[(j, k)] += MASS[link] * lin[j].dot(&lin[k]) + z[j].dot(&ang[k]);
+            }
+        }
+    }
+    for j in 0..DOF {
+        m[(j, j)] += motor_inertia(j);
+        for k in 0..j {
+            m[(j, k)] = m[(k, j)];
+        }
+    }
+    m
+}
+
+/// `wᵀ M⁻¹ w` for a joint-space vector `w` and the arm at `frames`. With `w = Jᵀ n`, `J` a
+/// point's Jacobian and `n` a unit direction, it is the inverse of the arm's effective mass at
+/// that point along `n` (the operational-space inertia, Khatib 1987): how fast a unit force
+/// there accelerates the point along `n`.
+pub fn inverse_effective_mass(frames: &Frames, w: &Vector6<f64>) -> f64 {
     // M is positive definite (the reflected motor inertias alone make it so); if rounding ever
     // says otherwise, report the point as infinitely mobile, the conservative answer.
-    match mass_matrix(q).cholesky() {
+    match mass_matrix_from_frames(frames).cholesky() {
         Some(c) => w.dot(&c.solve(w)).max(0.0),
         None => f64::INFINITY,
     }
