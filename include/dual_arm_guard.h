@@ -176,7 +176,8 @@ typedef struct DagOutput {
    */
   double normal[3];
   /**
-   * Repulsion magnitude `F` (N), clamped to `[0, force_cap]`.
+   * Repulsion magnitude `F = k1 f + s2 (k2 f' + s3 k3 f'')` (N), clamped to `[0, force_cap]`;
+   * `s2`, `s3` are `damping_scale` and `inertia_scale`.
    */
   double force;
   /**

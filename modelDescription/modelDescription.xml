@@ -3,7 +3,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="DualArmGuard"
-  guid="{9bded882-5e95-aa40-0678-30221742f483}"
+  guid="{75442d33-7782-5907-ad84-7d58d2d9d0b8}"
   description="Mutual collision guard for two PUMA 560 arms: joint torque corrections from a virtual impedance on the arms' minimum distance"
   version="0.1.0"
   generationTool="dual-arm-guard 0.1.0"
@@ -213,7 +213,7 @@
       <Real unit="m"/>
     </ScalarVariable>
     <!-- index 44 -->
-    <ScalarVariable name="force" valueReference="43" description="Repulsion magnitude F = k1 f + k2 f' + k3 f'', clamped to [0, force_cap]" causality="output" variability="continuous">
+    <ScalarVariable name="force" valueReference="43" description="Repulsion magnitude F = k1 f + s2 (k2 f' + s3 k3 f''), clamped to [0, force_cap]; s2, s3 are damping_scale and inertia_scale (1 away from contact)" causality="output" variability="continuous">
       <Real unit="N"/>
     </ScalarVariable>
     <!-- index 45 -->

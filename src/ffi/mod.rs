@@ -119,7 +119,8 @@ pub struct DagOutput {
     pub p2: [f64; 3],
     /// Unit direction from arm 1 towards arm 2 along which the repulsion acts.
     pub normal: [f64; 3],
-    /// Repulsion magnitude `F` (N), clamped to `[0, force_cap]`.
+    /// Repulsion magnitude `F = k1 f + s2 (k2 f' + s3 k3 f'')` (N), clamped to `[0, force_cap]`;
+    /// `s2`, `s3` are `damping_scale` and `inertia_scale`.
     pub force: f64,
     /// `z = 1/d − 1/d0` (1/m).
     pub z: f64,

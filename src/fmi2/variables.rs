@@ -283,7 +283,7 @@ pub const SIGNALS: [Signal; 30] = [
         vr: 43,
         role: Role::Force,
         unit: Some("N"),
-        description: "Repulsion magnitude F = k1 f + k2 f' + k3 f'', clamped to [0, force_cap]",
+        description: "Repulsion magnitude F = k1 f + s2 (k2 f' + s3 k3 f''), clamped to [0, force_cap]; s2, s3 are damping_scale and inertia_scale (1 away from contact)",
         ..OUTPUT
     },
     Signal {

@@ -104,7 +104,8 @@ pub struct Repulsion {
     /// The further factor `s3 ∈ [0, 1]` on the inertia term, which keeps its added mass below
     /// `β m_n`.
     pub inertia_scale: f64,
-    /// Repulsion magnitude `F` after clamping to `[0, force_cap]` (N).
+    /// Repulsion magnitude `F = k1 f + s2 (k2 ḟ + s3 k3 f̈)` after clamping to `[0, force_cap]`
+    /// (N), with `s2` = [`Repulsion::damping_scale`] and `s3` = [`Repulsion::inertia_scale`].
     pub force: f64,
 }
 
