@@ -58,7 +58,8 @@ pub struct GuardConfig {
     /// `d0 = 0.2 m` — half the cap, a kick that throws the arm back and makes it rebound ten
     /// times in scenario A — and 62 N at 0.4 m, where the approach is braked smoothly. 0.4 m
     /// is also well beyond the widest link half-section (0.16 m) plus the largest coarse-model
-    /// error (66 mm).
+    /// error (66 mm). (Those runs predate [`GuardConfig::mass_ratio_limit`]; with it, 0.2 m no
+    /// longer rebounds in A, but B does not come to rest within 20 s, while 0.4 m settles both.)
     pub d0: f64,
     /// Largest repulsion magnitude (N). Keeps the force finite as `d → 0` and inside a
     /// collision, where the guard applies exactly this value.
@@ -71,6 +72,9 @@ pub struct GuardConfig {
     /// point (a few kg) — which makes the closed loop unstable unless the term is confined to
     /// low frequencies (with 10 ms the arms are thrown into contact within a quarter second in
     /// the paper's scenarios). 0.2 s keeps the inertia term's slow shaping and removes that.
+    /// Since [`GuardConfig::mass_ratio_limit`] bounds that added mass directly, 10 ms is stable
+    /// too (scenarios A and B reach the same minimum distances, to 0.1 mm, as with 0.2 s); the
+    /// filter still smooths the one-sample difference.
     pub ddf_time_constant: f64,
     /// Largest ratio `β` (dimensionless, ≥ 0; 0 turns the bounds off) of the damper and inertia
     /// terms' demands to the arms' effective mass along the normal `m_n`: the damper's
