@@ -371,22 +371,23 @@ fn boxed(lo: Vec3, hi: Vec3, rot: &nalgebra::Rotation3<f64>, shift: &Vec3) -> Ve
         .collect()
 }
 
+/// Random box half-extents, 2 to 20 cm per axis.
+fn half_extents(rng: &mut Rng) -> Vec3 {
+    Vec3::new(
+        rng.uniform(0.02, 0.2),
+        rng.uniform(0.02, 0.2),
+        rng.uniform(0.02, 0.2),
+    )
+}
+
 #[test]
 fn aligned_boxes_closed_form_and_duplicates() {
     let mut rng = Rng(15);
     for _ in 0..2000 {
         let rot = rng.rotation();
         let shift = rng.vec(1.0);
-        let h1 = Vec3::new(
-            rng.uniform(0.02, 0.2),
-            rng.uniform(0.02, 0.2),
-            rng.uniform(0.02, 0.2),
-        );
-        let h2 = Vec3::new(
-            rng.uniform(0.02, 0.2),
-            rng.uniform(0.02, 0.2),
-            rng.uniform(0.02, 0.2),
-        );
+        let h1 = half_extents(&mut rng);
+        let h2 = half_extents(&mut rng);
         let c2 = rng.vec(0.6);
         let a = boxed(-h1, h1, &rot, &shift);
         let b = boxed(c2 - h2, c2 + h2, &rot, &shift);
@@ -523,16 +524,8 @@ fn epa_overlapping_aligned_boxes_match_closed_form() {
     while n < 1000 {
         let rot = rng.rotation();
         let shift = rng.vec(1.0);
-        let h1 = Vec3::new(
-            rng.uniform(0.02, 0.2),
-            rng.uniform(0.02, 0.2),
-            rng.uniform(0.02, 0.2),
-        );
-        let h2 = Vec3::new(
-            rng.uniform(0.02, 0.2),
-            rng.uniform(0.02, 0.2),
-            rng.uniform(0.02, 0.2),
-        );
+        let h1 = half_extents(&mut rng);
+        let h2 = half_extents(&mut rng);
         let c2 = rng.vec(0.3);
         let overlap = Vec3::from_fn(|i, _| h1[i] + h2[i] - c2[i].abs());
         let mut sorted = [overlap.x, overlap.y, overlap.z];

@@ -326,6 +326,13 @@ fn nothing_acts_beyond_d0() {
     }
 }
 
+/// One 1 ms step of scenario A's sweep: arm 1's waist turning at 0.26 rad/s (15°/s), arm 2
+/// still.
+fn sweep_step(m: &Model, data: &mut Data, q1: &[f64; DOF], q2: &[f64; DOF]) -> guard::Output {
+    let dq1 = [0.26, 0.0, 0.0, 0.0, 0.0, 0.0];
+    guard::step(m, data, 1e-3, q1, &dq1, q2, &[0.0; 6]).unwrap()
+}
+
 #[test]
 fn repulsion_is_capped_and_saturates_in_contact() {
     let m = model(DistanceMode::Hierarchical);
@@ -333,16 +340,7 @@ fn repulsion_is_capped_and_saturates_in_contact() {
     let mut saw_contact = false;
     for k in 0..=1500 {
         let (q1, q2) = scenario_a(k as f64 * 0.1 * DEG);
-        let out = guard::step(
-            &m,
-            &mut data,
-            1e-3,
-            &q1,
-            &[0.26, 0.0, 0.0, 0.0, 0.0, 0.0],
-            &q2,
-            &[0.0; 6],
-        )
-        .unwrap();
+        let out = sweep_step(&m, &mut data, &q1, &q2);
         assert!(out.repulsion.force >= 0.0 && out.repulsion.force <= m.config().force_cap);
         assert!(out.dtau1.iter().chain(&out.dtau2).all(|t| t.is_finite()));
         if out.collision {
@@ -485,16 +483,7 @@ fn contact_reports_depth_and_a_separating_direction() {
     let mut deepest = 0.0f64;
     for k in 590..=700 {
         let (q1, q2) = scenario_a(k as f64 * 0.1 * DEG);
-        let out = guard::step(
-            &m,
-            &mut data,
-            1e-3,
-            &q1,
-            &[0.26, 0.0, 0.0, 0.0, 0.0, 0.0],
-            &q2,
-            &[0.0; 6],
-        )
-        .unwrap();
+        let out = sweep_step(&m, &mut data, &q1, &q2);
         if !out.collision {
             continue;
         }

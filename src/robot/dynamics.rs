@@ -256,7 +256,13 @@ pub fn mass_matrix_from_frames(frames: &Frames) -> Matrix6<f64> {
                 Vec3::zeros()
             }
         });
-        let ang: [Vec3; DOF] = std::array::from_fn(|j| inertia * z[j]);
+        let ang: [Vec3; DOF] = std::array::from_fn(|j| {
+            if j <= link {
+                inertia * z[j]
+            } else {
+                Vec3::zeros()
+            }
+        });
         for j in 0..=link {
             for k in j..=link {
                 m[(j, k)] += MASS[link] * lin[j].dot(&lin[k]) + z[j].dot(&ang[k]);

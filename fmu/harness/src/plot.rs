@@ -111,15 +111,27 @@ fn line_chart(
             PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(2))
         });
     }
+    legend(&mut chart, SeriesLabelPosition::UpperRight, 15)?;
+    root.present().map_err(err)
+}
+
+/// The series legend, boxed on a translucent white ground, at `position`.
+fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+    font_size: u32,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
     chart
         .configure_series_labels()
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
-        .label_font(("sans-serif", 15))
-        .position(SeriesLabelPosition::UpperRight)
+        .label_font(("sans-serif", font_size))
+        .position(position)
         .draw()
-        .map_err(err)?;
-    root.present().map_err(err)
+        .map_err(err)
 }
 
 fn t_max(traces: &[&Trace]) -> f64 {
@@ -325,13 +337,6 @@ fn top_view(traces: &[&Trace], path: &Path, title: &str) -> Result<(), String> {
             .label(format!("{name}: elbow"))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(1)));
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .position(SeriesLabelPosition::LowerRight)
-        .draw()
-        .map_err(err)?;
+    legend(&mut chart, SeriesLabelPosition::LowerRight, 14)?;
     root.present().map_err(err)
 }
