@@ -17,6 +17,7 @@
 //! dynamics), [`guard`] (the two-stage distance, impedance law and step). The C ABI and the FMI
 //! 2.0 co-simulation interface are thin layers over [`guard`].
 
+pub mod cell;
 pub mod ffi;
 pub mod fmi2;
 pub mod geometry;

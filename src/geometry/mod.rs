@@ -5,3 +5,4 @@ pub mod gjk;
 pub mod hull;
 pub mod primitives;
 pub mod segment;
+pub mod shape;

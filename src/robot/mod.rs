@@ -1,6 +1,7 @@
 //! Robot models: PUMA 560 kinematics (standard DH, Corke's convention), its collision geometry,
 //! and its rigid-body dynamics.
 
+pub mod chain;
 pub mod dynamics;
 pub mod links;
 pub mod puma560;

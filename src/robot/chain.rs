@@ -1,0 +1,270 @@
+//! A general kinematic chain, as a URDF describes an arm: links in a tree, each attached to its
+//! parent by a fixed transform (the URDF joint's `<origin>`) followed by the joint's motion.
+//!
+//! The arm's inputs are the movable joints on the path from the chain's root to its tip. Every
+//! other link that those joints move (a flange on a fixed joint, a gripper finger behind a joint
+//! that is held) is a link of the chain too: a held joint's motion at its held value is folded
+//! into the fixed transform, and a `mimic` joint keeps its motion and follows its master input.
+//!
+//! Everything here works on preallocated buffers ([`ChainFrames`], caller slices) so the guard's
+//! step can call it without allocating.
+
+use crate::{Mat3, Vec3};
+
+/// A rigid transform `x ↦ R x + t`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pose {
+    /// Rotation.
+    pub rot: Mat3,
+    /// Translation.
+    pub trans: Vec3,
+}
+
+impl Default for Pose {
+    fn default() -> Self {
+        Self::IDENTITY
+    }
+}
+
+impl Pose {
+    /// The identity.
+    pub const IDENTITY: Pose = Pose {
+        rot: Mat3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0),
+        trans: Vec3::new(0.0, 0.0, 0.0),
+    };
+
+    /// URDF's `<origin xyz rpy>`: `R = Rz(yaw) Ry(pitch) Rx(roll)`, then the translation.
+    pub fn from_xyz_rpy(xyz: [f64; 3], rpy: [f64; 3]) -> Self {
+        Self {
+            rot: rpy_matrix(rpy),
+            trans: Vec3::from(xyz),
+        }
+    }
+
+    /// `self ∘ other`: first `other`, then `self`.
+    #[inline]
+    pub fn compose(&self, other: &Pose) -> Pose {
+        Pose {
+            rot: self.rot * other.rot,
+            trans: self.rot * other.trans + self.trans,
+        }
+    }
+
+    /// A point of this pose's frame in the parent frame.
+    #[inline]
+    pub fn apply(&self, p: &Vec3) -> Vec3 {
+        self.rot * p + self.trans
+    }
+
+    /// Whether every entry is finite.
+    pub fn is_finite(&self) -> bool {
+        self.rot
+            .iter()
+            .chain(self.trans.iter())
+            .all(|c| c.is_finite())
+    }
+}
+
+/// `Rz(yaw) Ry(pitch) Rx(roll)` (URDF's fixed-axis roll, pitch, yaw).
+pub fn rpy_matrix(rpy: [f64; 3]) -> Mat3 {
+    let (sr, cr) = rpy[0].sin_cos();
+    let (sp, cp) = rpy[1].sin_cos();
+    let (sy, cy) = rpy[2].sin_cos();
+    Mat3::new(
+        cy * cp,
+        cy * sp * sr - sy * cr,
+        cy * sp * cr + sy * sr,
+        sy * cp,
+        sy * sp * sr + cy * cr,
+        sy * sp * cr - cy * sr,
+        -sp,
+        cp * sr,
+        cp * cr,
+    )
+}
+
+/// Rotation by `angle` about the unit `axis` (Rodrigues).
+pub fn axis_angle(axis: &Vec3, angle: f64) -> Mat3 {
+    let (s, c) = angle.sin_cos();
+    let k = Mat3::new(
+        0.0, -axis.z, axis.y, axis.z, 0.0, -axis.x, -axis.y, axis.x, 0.0,
+    );
+    Mat3::identity() + k * s + k * k * (1.0 - c)
+}
+
+/// How a joint moves its child link.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    /// Rotation about the axis (URDF `revolute` and `continuous`).
+    Revolute,
+    /// Translation along the axis (URDF `prismatic`).
+    Prismatic,
+}
+
+/// The motion of a link relative to its parent: `value = multiplier · q[input] + offset`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Motion {
+    /// Revolute or prismatic.
+    pub kind: JointKind,
+    /// Unit axis in the joint frame (the child link's frame).
+    pub axis: Vec3,
+    /// Index of the arm input that drives it.
+    pub input: usize,
+    /// 1 for a path joint; a mimic joint's multiplier otherwise.
+    pub multiplier: f64,
+    /// 0 for a path joint; a mimic joint's offset otherwise.
+    pub offset: f64,
+}
+
+/// Mass properties of a link (URDF `<inertial>`), in the link frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Inertial {
+    /// Mass (kg).
+    pub mass: f64,
+    /// Centre of mass in the link frame.
+    pub com: Vec3,
+    /// Inertia about the centre of mass, axes of the link frame (kg·m²).
+    pub inertia: Mat3,
+}
+
+/// One link of a chain.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChainLink {
+    /// The URDF link name.
+    pub name: String,
+    /// Index of the parent link (`None` for the root, index 0).
+    pub parent: Option<usize>,
+    /// The fixed transform from the parent's frame to this link's joint frame (held joints'
+    /// motion folded in).
+    pub origin: Pose,
+    /// The motion after `origin`, for a path or mimic joint.
+    pub motion: Option<Motion>,
+    /// The link's mass properties, if the URDF gives them.
+    pub inertial: Option<Inertial>,
+}
+
+/// A kinematic tree whose inputs are one arm's joints. Links are in topological order: a
+/// parent's index is below its children's, and link 0 is the root.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Chain {
+    /// The links, root first.
+    pub links: Vec<ChainLink>,
+    /// The input joints' names, in input order (the path from root to tip).
+    pub joint_names: Vec<String>,
+    /// Lower joint limits (rad or m); `-inf` where there is none.
+    pub q_min: Vec<f64>,
+    /// Upper joint limits; `+inf` where there is none.
+    pub q_max: Vec<f64>,
+}
+
+/// World-frame poses of every link of a chain, and every link's motion axis in the world.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChainFrames {
+    /// Link frame poses in the world.
+    pub pose: Vec<Pose>,
+    /// World-frame unit axis of each link's motion (zero for links without one).
+    pub axis: Vec<Vec3>,
+}
+
+impl ChainFrames {
+    /// Frames for `chain`, all at the identity until [`Chain::forward_kinematics`] fills them.
+    pub fn new(chain: &Chain) -> Self {
+        Self {
+            pose: vec![Pose::IDENTITY; chain.links.len()],
+            axis: vec![Vec3::zeros(); chain.links.len()],
+        }
+    }
+}
+
+impl Chain {
+    /// Number of inputs (joints).
+    pub fn dof(&self) -> usize {
+        self.joint_names.len()
+    }
+
+    /// World poses of every link for joint values `q` (length [`Chain::dof`]), with the root at
+    /// `base`. Allocates nothing.
+    pub fn forward_kinematics(&self, base: &Pose, q: &[f64], out: &mut ChainFrames) {
+        for (k, link) in self.links.iter().enumerate() {
+            let parent = match link.parent {
+                Some(p) => out.pose[p],
+                None => *base,
+            };
+            let mut pose = parent.compose(&link.origin);
+            let mut axis = Vec3::zeros();
+            if let Some(m) = &link.motion {
+                let value = m.multiplier * q[m.input] + m.offset;
+                axis = pose.rot * m.axis;
+                match m.kind {
+                    JointKind::Revolute => pose.rot *= axis_angle(&m.axis, value),
+                    JointKind::Prismatic => pose.trans += axis * value,
+                }
+            }
+            out.pose[k] = pose;
+            out.axis[k] = axis;
+        }
+    }
+
+    /// The linear-velocity Jacobian (world frame) of the world point `p` fixed on link `link`:
+    /// writes column `j` into `cols[j]` (length [`Chain::dof`]); joints that do not move the
+    /// link give zero columns.
+    pub fn point_jacobian(&self, frames: &ChainFrames, link: usize, p: &Vec3, cols: &mut [Vec3]) {
+        cols.fill(Vec3::zeros());
+        let mut k = Some(link);
+        while let Some(i) = k {
+            let l = &self.links[i];
+            if let Some(m) = &l.motion {
+                let a = frames.axis[i];
+                let c = match m.kind {
+                    JointKind::Revolute => a.cross(&(p - frames.pose[i].trans)),
+                    JointKind::Prismatic => a,
+                };
+                cols[m.input] += c * m.multiplier;
+            }
+            k = l.parent;
+        }
+    }
+
+    /// The angular-velocity Jacobian (world frame) of link `link`, as [`Chain::point_jacobian`].
+    pub fn angular_jacobian(&self, frames: &ChainFrames, link: usize, cols: &mut [Vec3]) {
+        cols.fill(Vec3::zeros());
+        let mut k = Some(link);
+        while let Some(i) = k {
+            let l = &self.links[i];
+            if let Some(m) = &l.motion {
+                if m.kind == JointKind::Revolute {
+                    cols[m.input] += frames.axis[i] * m.multiplier;
+                }
+            }
+            k = l.parent;
+        }
+    }
+
+    /// Whether any link has mass properties (else the effective-mass limiter cannot work).
+    pub fn has_inertia(&self) -> bool {
+        self.links.iter().any(|l| l.inertial.is_some())
+    }
+
+    /// Bit `i` set for joint `i` beyond its limits (joints past 64 are not reported here; see
+    /// [`Chain::limit_flags`]).
+    pub fn limit_mask(&self, q: &[f64]) -> u64 {
+        let mut mask = 0u64;
+        for (i, &v) in q.iter().enumerate().take(64) {
+            if v < self.q_min[i] || v > self.q_max[i] {
+                mask |= 1 << i;
+            }
+        }
+        mask
+    }
+
+    /// Per-joint limit flags (1 beyond the limit, 0 within) into `out`.
+    pub fn limit_flags(&self, q: &[f64], out: &mut [u8]) {
+        for ((o, &v), (lo, hi)) in out
+            .iter_mut()
+            .zip(q)
+            .zip(self.q_min.iter().zip(&self.q_max))
+        {
+            *o = u8::from(v < *lo || v > *hi);
+        }
+    }
+}
