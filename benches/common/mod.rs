@@ -145,6 +145,7 @@ pub fn refined_bodies(target: usize) -> Vec<Body> {
                 frame: link.frame,
                 vertices,
                 coarse: link.coarse_model(),
+                primitive: None,
             }
         })
         .collect();

@@ -2,24 +2,32 @@
 //! the step reuses it in place.
 
 use super::impedance::ImpedanceState;
-use super::model::Model;
+use super::model::{Kinematics, Model, Owner};
 use crate::geometry::primitives::Coarse;
+use crate::geometry::shape::WorldShape;
+use crate::robot::chain::{ChainFrames, Pose};
 use crate::robot::puma560::Frames;
-use crate::Vec3;
+use crate::{Mat3, Vec3};
 
 /// Scratch and state of one guard instance. Only [`ImpedanceState`] carries over between
 /// samples; everything else is recomputed each step (so restoring the impedance state restores
 /// the instance exactly).
 #[derive(Debug, Clone)]
 pub struct Data {
-    /// World frames 0..=6 of both arms, from the last step.
+    /// World frames 0..=6 of both arms of the PUMA cell, from the last step (unused for a
+    /// cell's arms, whose frames are in [`Data::chain_frames`]).
     pub frames: [Frames; 2],
-    /// World-frame coarse models, `coarse[arm][body]`.
-    pub(crate) coarse: [Vec<Coarse>; 2],
-    /// World-frame polytope vertices, `vertices[arm][body][vertex]`; valid where `fresh` is set.
-    pub(crate) vertices: [Vec<Vec<Vec3>>; 2],
-    /// Whether `vertices[arm][body]` was transformed for the current configuration.
-    pub(crate) fresh: [Vec<bool>; 2],
+    /// World poses of every link of a cell's arms, from the last step (empty for the PUMA cell).
+    pub chain_frames: [ChainFrames; 2],
+    /// World-frame coarse models, `coarse[owner][body]` (owner 0, 1: the arms; 2: obstacles).
+    pub(crate) coarse: [Vec<Coarse>; 3],
+    /// World-frame polytope vertices, `vertices[owner][body][vertex]`; valid where `fresh` is
+    /// set.
+    pub(crate) vertices: [Vec<Vec<Vec3>>; 3],
+    /// World pose of each curved primitive's frame (identity for polytopes).
+    pub(crate) primitive_pose: [Vec<Pose>; 3],
+    /// Whether `vertices[owner][body]` and `primitive_pose` are for the current configuration.
+    pub(crate) fresh: [Vec<bool>; 3],
     /// Pair order of the coarse stage: (lower bound, pair index).
     pub(crate) order: Vec<(f64, u32)>,
     /// Per pair, the vector between the closest points of the two principal axes: where GJK
@@ -29,6 +37,11 @@ pub struct Data {
     /// and the witness points: the pairs the step blends.
     pub(crate) pair_distance: Vec<f64>,
     pub(crate) pair_points: Vec<(Vec3, Vec3)>,
+    /// Step scratch for a cell's arms: point-Jacobian columns, the joint torques per unit of
+    /// force, and the effective-mass solver's workspace.
+    pub(crate) jacobian: [Vec<Vec3>; 2],
+    pub(crate) torque_per_force: [Vec<f64>; 2],
+    pub(crate) mass_scratch: [Vec<f64>; 2],
     /// The impedance law's memory.
     pub impedance: ImpedanceState,
 }
@@ -36,25 +49,44 @@ pub struct Data {
 impl Data {
     /// A workspace sized for `model`.
     pub fn new(model: &Model) -> Self {
-        let bodies = model.bodies();
-        let verts = || {
-            bodies
-                .iter()
-                .map(|b| vec![Vec3::zeros(); b.vertices.len()])
-                .collect::<Vec<_>>()
+        let owners = [Owner::Arm1, Owner::Arm2, Owner::Obstacle];
+        let per_owner = |f: &dyn Fn(Owner, usize) -> usize| -> [Vec<usize>; 3] {
+            owners.map(|o| (0..model.body_count(o)).map(|i| f(o, i)).collect())
         };
-        let coarse = || bodies.iter().map(|b| b.coarse).collect::<Vec<_>>();
-        Self {
+        let sizes = per_owner(&|o, i| model.body(o, i).vertices.len());
+        let chain_frames = [0, 1].map(|a| match &model.arm(a).kinematics {
+            Kinematics::Chain { chain, .. } => ChainFrames::new(chain),
+            Kinematics::Puma560 => ChainFrames {
+                pose: Vec::new(),
+                axis: Vec::new(),
+            },
+        });
+        let dof = [model.dof(0), model.dof(1)];
+        let mut data = Self {
             frames: [Frames::default(); 2],
-            coarse: [coarse(), coarse()],
-            vertices: [verts(), verts()],
-            fresh: [vec![false; bodies.len()], vec![false; bodies.len()]],
+            chain_frames,
+            coarse: owners.map(|o| {
+                (0..model.body_count(o))
+                    .map(|i| model.body(o, i).coarse)
+                    .collect()
+            }),
+            vertices: sizes.map(|s| s.iter().map(|&n| vec![Vec3::zeros(); n]).collect()),
+            primitive_pose: owners.map(|o| vec![Pose::IDENTITY; model.body_count(o)]),
+            fresh: owners.map(|o| vec![false; model.body_count(o)]),
             order: vec![(0.0, 0); model.pair_count()],
             toward: vec![Vec3::zeros(); model.pair_count()],
             pair_distance: vec![f64::INFINITY; model.pair_count()],
             pair_points: vec![(Vec3::zeros(), Vec3::zeros()); model.pair_count()],
+            jacobian: dof.map(|n| vec![Vec3::zeros(); n]),
+            torque_per_force: dof.map(|n| vec![0.0; n]),
+            mass_scratch: dof.map(|n| vec![0.0; n * n + n]),
             impedance: ImpedanceState::default(),
+        };
+        // Obstacles never move: their world-frame geometry is their model geometry.
+        for i in 0..model.body_count(Owner::Obstacle) {
+            data.ensure_vertices(model, 2, i);
         }
+        data
     }
 
     /// Clears the state kept between samples (the `f̈` filter), as after construction.
@@ -62,8 +94,9 @@ impl Data {
         self.impedance = ImpedanceState::default();
     }
 
-    /// World-frame vertices of `arm`'s body `body` for the last configuration, transforming
-    /// them first if the last distance query did not need them.
+    /// World-frame vertices of `arm`'s body `body` (`arm` 2: the obstacles) for the last
+    /// configuration, transforming them first if the last distance query did not need them.
+    /// Empty for a curved primitive.
     pub fn world_vertices(&mut self, model: &Model, arm: usize, body: usize) -> &[Vec3] {
         self.ensure_vertices(model, arm, body);
         &self.vertices[arm][body]
@@ -74,18 +107,82 @@ impl Data {
         &self.coarse[arm][body]
     }
 
+    /// The world pose of frame `frame` of arm `arm` for the last configuration (identity for
+    /// the obstacles, `arm` 2, whose bodies are given in the world).
+    #[inline]
+    pub fn frame_pose(&self, model: &Model, arm: usize, frame: usize) -> (Mat3, Vec3) {
+        if arm >= 2 {
+            return (Mat3::identity(), Vec3::zeros());
+        }
+        match &model.arm(arm).kinematics {
+            Kinematics::Puma560 => (self.frames[arm].rot[frame], self.frames[arm].origin[frame]),
+            Kinematics::Chain { .. } => {
+                let p = &self.chain_frames[arm].pose[frame];
+                (p.rot, p.trans)
+            }
+        }
+    }
+
+    /// The world geometry of `owner`'s body `body`, as GJK queries it.
+    #[inline]
+    pub(crate) fn geometry<'a>(
+        &'a self,
+        model: &'a Model,
+        owner: usize,
+        body: usize,
+    ) -> Geometry<'a> {
+        let owners = [Owner::Arm1, Owner::Arm2, Owner::Obstacle];
+        match &model.body(owners[owner.min(2)], body).primitive {
+            None => Geometry::Vertices(&self.vertices[owner][body]),
+            Some((shape, _)) => {
+                let p = &self.primitive_pose[owner][body];
+                Geometry::Primitive(WorldShape {
+                    shape,
+                    rot: p.rot,
+                    trans: p.trans,
+                    world_vertices: &[],
+                })
+            }
+        }
+    }
+
     pub(crate) fn ensure_vertices(&mut self, model: &Model, arm: usize, body: usize) {
         if self.fresh[arm][body] {
             return;
         }
-        let b = &model.bodies()[body];
-        let (r, o) = (
-            self.frames[arm].rot[b.frame],
-            self.frames[arm].origin[b.frame],
-        );
+        let owner = [Owner::Arm1, Owner::Arm2, Owner::Obstacle][arm.min(2)];
+        let b = model.body(owner, body);
+        let (r, o) = self.frame_pose(model, arm, b.frame);
         for (w, v) in self.vertices[arm][body].iter_mut().zip(&b.vertices) {
             *w = r * v + o;
         }
+        if let Some((_, pose)) = &b.primitive {
+            self.primitive_pose[arm][body] = Pose { rot: r, trans: o }.compose(pose);
+        }
         self.fresh[arm][body] = true;
+    }
+}
+
+/// A body's world geometry: polytope vertices, or a curved primitive with its exact support.
+pub(crate) enum Geometry<'a> {
+    Vertices(&'a [Vec3]),
+    Primitive(WorldShape<'a>),
+}
+
+impl crate::geometry::gjk::SupportMap for Geometry<'_> {
+    #[inline]
+    fn support(&self, dir: &Vec3) -> (Vec3, usize) {
+        match self {
+            Geometry::Vertices(v) => v.support(dir),
+            Geometry::Primitive(s) => s.support(dir),
+        }
+    }
+
+    #[inline]
+    fn vertex(&self, index: usize) -> Option<Vec3> {
+        match self {
+            Geometry::Vertices(v) => v.vertex(index),
+            Geometry::Primitive(s) => s.vertex(index),
+        }
     }
 }

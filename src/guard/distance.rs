@@ -6,11 +6,11 @@
 //! least the best can beat it, the answer is the all-pairs minimum. Ties between pairs break
 //! towards the lower pair index in both modes, so both give the same witness points.
 
-use super::data::Data;
-use super::model::{DistanceMode, Model};
+use super::data::{Data, Geometry};
+use super::model::{DistanceMode, Kinematics, Model, Owner, Pair};
 use crate::geometry::gjk;
 use crate::geometry::primitives::coarse_bound;
-use crate::robot::puma560::{forward_kinematics, DOF};
+use crate::robot::puma560::forward_kinematics;
 use crate::Vec3;
 
 /// Bounds are lowered by this much before pruning, so that a bound that is tight (a box edge on
@@ -29,14 +29,21 @@ pub struct Separation {
     /// Unit vector from arm 1 towards arm 2 along which the repulsion acts: `(p2 − p1)/d` when
     /// separated; in contact, see [`Separation::collision`].
     pub normal: Vec3,
-    /// Index of arm 1's body in [`Model::bodies`].
+    /// Index of side 1's body among its owner's bodies (for an arm–arm pair, arm 1's body in
+    /// [`Model::bodies`]).
     pub body1: usize,
-    /// Index of arm 2's body.
+    /// Index of side 2's body among its owner's bodies.
     pub body2: usize,
-    /// Link number of arm 1's body.
+    /// Link number of side 1's body (0 for an obstacle).
     pub link1: u8,
-    /// Link number of arm 2's body.
+    /// Link number of side 2's body.
     pub link2: u8,
+    /// Who side 1 is: arm 1, or an obstacle facing arm 2.
+    pub owner1: Owner,
+    /// Who side 2 is: arm 2, or an obstacle facing arm 1.
+    pub owner2: Owner,
+    /// Index of the pair in [`Model::pairs`].
+    pub pair: usize,
     /// Whether the closest bodies touch or overlap. The distance is then 0, `normal` is the
     /// direction of least penetration (EPA) from arm 1's body into arm 2's, and `p1`, `p2` are
     /// the deepest points. Where EPA cannot tell (a flat contact, or no convergence) `normal`
@@ -52,22 +59,35 @@ pub struct Separation {
     pub gjk_iterations: u32,
 }
 
-/// Runs forward kinematics for both arms into `data.frames`, then [`separation`].
+/// Runs forward kinematics for both arms into `data`, then the two stages. `q1`, `q2` must
+/// have the arms' joint counts (the callers check).
 pub fn distance(
     model: &Model,
     data: &mut Data,
-    q1: &[f64; DOF],
-    q2: &[f64; DOF],
+    q1: &[f64],
+    q2: &[f64],
     mode: DistanceMode,
 ) -> Separation {
     distance_within(model, data, q1, q2, mode, 0.0)
 }
 
-/// The minimum distance for the frames already in `data.frames`: [`coarse_stage`] then
-/// [`fine_stage`].
-pub fn separation(model: &Model, data: &mut Data, mode: DistanceMode) -> Separation {
-    coarse_stage(model, data, mode);
-    fine_stage(model, data, mode, 0.0)
+/// Forward kinematics of both arms into `data` (`Data::frames` for the PUMA cell,
+/// `Data::chain_frames` for a cell's arms).
+pub fn kinematics(model: &Model, data: &mut Data, q1: &[f64], q2: &[f64]) {
+    for (arm, q) in [q1, q2].into_iter().enumerate() {
+        match &model.arm(arm).kinematics {
+            Kinematics::Puma560 => {
+                let mut a = [0.0; crate::robot::puma560::DOF];
+                for (x, v) in a.iter_mut().zip(q) {
+                    *x = *v;
+                }
+                forward_kinematics(model.base(arm), &a, &mut data.frames[arm]);
+            }
+            Kinematics::Chain { chain, base } => {
+                chain.forward_kinematics(base, q, &mut data.chain_frames[arm])
+            }
+        }
+    }
 }
 
 /// As [`distance`], and also the exact distance and witness points of every other pair within
@@ -75,33 +95,31 @@ pub fn separation(model: &Model, data: &mut Data, mode: DistanceMode) -> Separat
 pub fn distance_within(
     model: &Model,
     data: &mut Data,
-    q1: &[f64; DOF],
-    q2: &[f64; DOF],
+    q1: &[f64],
+    q2: &[f64],
     mode: DistanceMode,
     reach: f64,
 ) -> Separation {
-    forward_kinematics(model.base(0), q1, &mut data.frames[0]);
-    forward_kinematics(model.base(1), q2, &mut data.frames[1]);
+    kinematics(model, data, q1, q2);
     coarse_stage(model, data, mode);
     fine_stage(model, data, mode, reach)
 }
 
 /// After [`distance_within`] with `reach` and minimum distance `nearest`: in pair-index order
-/// (the same in both modes), `(body1, body2, distance, p1, p2)` of every pair whose distance is
-/// at most `nearest + reach`.
+/// (the same in both modes), `(pair, distance, p1, p2)` of every pair whose distance is at most
+/// `nearest + reach`.
 pub fn pairs_within<'a>(
-    model: &Model,
+    model: &'a Model,
     data: &'a Data,
     nearest: f64,
     reach: f64,
-) -> impl Iterator<Item = (usize, usize, f64, Vec3, Vec3)> + 'a {
-    let n = model.bodies().len();
+) -> impl Iterator<Item = (Pair, f64, Vec3, Vec3)> + 'a {
     data.pair_distance
         .iter()
         .zip(&data.pair_points)
-        .enumerate()
-        .filter(move |(_, (d, _))| **d <= nearest + reach)
-        .map(move |(k, (d, (p1, p2)))| (k / n, k % n, *d, *p1, *p2))
+        .zip(model.pairs())
+        .filter(move |((d, _), _)| **d <= nearest + reach)
+        .map(move |((d, (p1, p2)), pair)| (*pair, *d, *p1, *p2))
 }
 
 /// Stage 1 for the frames in `data.frames`: world-frame coarse models and, in
@@ -111,29 +129,29 @@ pub fn pairs_within<'a>(
 /// Public so benchmarks can time the paper's "coarse link search" on its own; [`fine_stage`]
 /// must follow before anything reads the world-frame vertices.
 pub fn coarse_stage(model: &Model, data: &mut Data, mode: DistanceMode) {
-    let bodies = model.bodies();
-    let n = bodies.len();
     for arm in 0..2 {
-        let frames = &data.frames[arm];
-        for (k, b) in bodies.iter().enumerate() {
-            data.coarse[arm][k] = b
-                .coarse
-                .transformed(&frames.rot[b.frame], &frames.origin[b.frame]);
+        for (k, b) in model.arm(arm).bodies.iter().enumerate() {
+            let (r, o) = data.frame_pose(model, arm, b.frame);
+            data.coarse[arm][k] = b.coarse.transformed(&r, &o);
         }
         data.fresh[arm].fill(false);
     }
-    // Nested loops rather than k / n, k % n: no integer division per pair. Both modes keep
-    // the axis-to-axis direction as GJK's start, so both run the same query on every pair.
-    for i in 0..n {
-        for j in 0..n {
-            let k = i * n + j;
-            let cb = coarse_bound(&data.coarse[0][i], &data.coarse[1][j]);
-            data.toward[k] = cb.c2 - cb.c1;
-            if mode == DistanceMode::Hierarchical {
-                data.order[k] = (cb.bound - PRUNE_MARGIN, k as u32);
-            }
+    // Both modes keep the axis-to-axis direction as GJK's start, so both run the same query on
+    // every pair.
+    for (k, p) in model.pairs().iter().enumerate() {
+        let (a, b) = (side(p.side1), side(p.side2));
+        let cb = coarse_bound(&data.coarse[a.0][a.1], &data.coarse[b.0][b.1]);
+        data.toward[k] = cb.c2 - cb.c1;
+        if mode == DistanceMode::Hierarchical {
+            data.order[k] = (cb.bound - PRUNE_MARGIN, k as u32);
         }
     }
+}
+
+/// A pair side as (owner index, body index) into `Data`'s per-owner lists.
+#[inline]
+pub(crate) fn side(s: (Owner, u16)) -> (usize, usize) {
+    (s.0.index(), s.1 as usize)
 }
 
 /// Moves the least entry of `order` (by bound, then pair index: a total order) to the front
@@ -161,17 +179,17 @@ fn select_least(order: &mut [(f64, u32)]) -> (f64, u32) {
 /// within `reach` of the minimum is always among them, since its bound is below the best
 /// distance plus `reach` at every point of the search.
 pub fn fine_stage(model: &Model, data: &mut Data, mode: DistanceMode, reach: f64) -> Separation {
-    let n = model.bodies().len();
+    let n = model.pair_count();
     data.pair_distance.fill(f64::INFINITY);
     let mut best = Candidate::none();
     match mode {
         DistanceMode::AllPairs => {
-            for k in 0..n * n {
-                best.consider(model, data, k, n);
+            for k in 0..n {
+                best.consider(model, data, k);
             }
         }
         DistanceMode::Hierarchical => {
-            for idx in 0..n * n {
+            for idx in 0..n {
                 let (bound, k) = select_least(&mut data.order[idx..]);
                 if bound >= best.distance + reach {
                     break;
@@ -181,11 +199,11 @@ pub fn fine_stage(model: &Model, data: &mut Data, mode: DistanceMode, reach: f64
                 if best.distance == 0.0 && k as usize > best.pair {
                     continue;
                 }
-                best.consider(model, data, k as usize, n);
+                best.consider(model, data, k as usize);
             }
         }
     }
-    best.finish(model, data, n)
+    best.finish(model, data)
 }
 
 struct Candidate {
@@ -215,16 +233,21 @@ impl Candidate {
         }
     }
 
-    fn consider(&mut self, model: &Model, data: &mut Data, pair: usize, n: usize) {
-        let (i, j) = (pair / n, pair % n);
-        data.ensure_vertices(model, 0, i);
-        data.ensure_vertices(model, 1, j);
-        let (r, state) = gjk::distance_towards(
-            &data.vertices[0][i][..],
-            &data.vertices[1][j][..],
-            model.gjk_config(),
-            &data.toward[pair],
-        );
+    fn consider(&mut self, model: &Model, data: &mut Data, pair: usize) {
+        let p = model.pairs()[pair];
+        let (a, b) = (side(p.side1), side(p.side2));
+        data.ensure_vertices(model, a.0, a.1);
+        data.ensure_vertices(model, b.0, b.1);
+        let (r, state) = match (
+            data.geometry(model, a.0, a.1),
+            data.geometry(model, b.0, b.1),
+        ) {
+            // Polytopes through the slice support directly: the PUMA cell's hot path.
+            (Geometry::Vertices(va), Geometry::Vertices(vb)) => {
+                gjk::distance_towards(va, vb, model.gjk_config(), &data.toward[pair])
+            }
+            (ga, gb) => gjk::distance_towards(&ga, &gb, model.gjk_config(), &data.toward[pair]),
+        };
         self.calls += 1;
         self.iterations = self.iterations.max(r.iterations);
         let d = if r.intersecting { 0.0 } else { r.distance };
@@ -243,17 +266,29 @@ impl Candidate {
         }
     }
 
-    fn finish(self, model: &Model, data: &Data, n: usize) -> Separation {
-        let (i, j) = (self.pair / n, self.pair % n);
+    fn finish(self, model: &Model, data: &Data) -> Separation {
+        // Every model has at least one pair and every search considers one, so `pair` is set;
+        // the `min` keeps a broken invariant from indexing out of bounds.
+        let pair = self.pair.min(model.pair_count() - 1);
+        let p = model.pairs()[pair];
+        let (a, b) = (side(p.side1), side(p.side2));
         let (mut p1, mut p2, mut depth) = (self.p1, self.p2, 0.0);
         let normal = if !self.collision && self.distance > 0.0 {
             (self.p2 - self.p1) / self.distance
         } else {
-            let fallback = contact_direction(model, data, i, j);
-            let (a, b) = (&data.vertices[0][i][..], &data.vertices[1][j][..]);
-            let pen = match &self.state {
-                Some(state) => gjk::penetration_from(a, b, model.gjk_config(), state),
-                None => gjk::penetration(a, b, model.gjk_config()),
+            let fallback = contact_direction(model, data, p);
+            let pen = match (
+                data.geometry(model, a.0, a.1),
+                data.geometry(model, b.0, b.1),
+            ) {
+                (Geometry::Vertices(ga), Geometry::Vertices(gb)) => match &self.state {
+                    Some(state) => gjk::penetration_from(ga, gb, model.gjk_config(), state),
+                    None => gjk::penetration(ga, gb, model.gjk_config()),
+                },
+                (ga, gb) => match &self.state {
+                    Some(state) => gjk::penetration_from(&ga, &gb, model.gjk_config(), state),
+                    None => gjk::penetration(&ga, &gb, model.gjk_config()),
+                },
             };
             match pen {
                 Some(pen) if pen.depth > 0.0 && pen.normal.iter().all(|c| c.is_finite()) => {
@@ -273,17 +308,19 @@ impl Candidate {
                 _ => fallback,
             }
         };
-        let bodies = model.bodies();
         Separation {
             distance: self.distance,
             p1,
             p2,
             depth,
             normal,
-            body1: i,
-            body2: j,
-            link1: bodies[i].link,
-            link2: bodies[j].link,
+            body1: a.1,
+            body2: b.1,
+            link1: model.body(p.side1.0, a.1).link,
+            link2: model.body(p.side2.0, b.1).link,
+            owner1: p.side1.0,
+            owner2: p.side2.0,
+            pair,
             collision: self.collision,
             gjk_calls: self.calls,
             gjk_iterations: self.iterations,
@@ -291,20 +328,28 @@ impl Candidate {
     }
 }
 
-/// A direction from arm 1's body `i` towards arm 2's body `j` when they are in contact, where
-/// the closest points no longer define one. Never zero.
-fn contact_direction(model: &Model, data: &Data, i: usize, j: usize) -> Vec3 {
-    let cb = coarse_bound(&data.coarse[0][i], &data.coarse[1][j]);
+/// A direction from the pair's side-1 body towards its side-2 body when they are in contact,
+/// where the closest points no longer define one. Never zero.
+fn contact_direction(model: &Model, data: &Data, p: Pair) -> Vec3 {
+    let (a, b) = (side(p.side1), side(p.side2));
+    let cb = coarse_bound(&data.coarse[a.0][a.1], &data.coarse[b.0][b.1]);
     let axes = cb.c2 - cb.c1;
     if axes.norm() > 1e-9 {
         return axes.normalize();
     }
-    let centroid = |vs: &[Vec3]| vs.iter().fold(Vec3::zeros(), |a, v| a + v) / vs.len() as f64;
-    let c = centroid(&data.vertices[1][j]) - centroid(&data.vertices[0][i]);
+    let centre = |o: usize, i: usize| {
+        let vs = &data.vertices[o][i];
+        if vs.is_empty() {
+            data.primitive_pose[o][i].trans
+        } else {
+            vs.iter().fold(Vec3::zeros(), |a, v| a + v) / vs.len() as f64
+        }
+    };
+    let c = centre(b.0, b.1) - centre(a.0, a.1);
     if c.norm() > 1e-9 {
         return c.normalize();
     }
-    let bases = model.base(1).origin() - model.base(0).origin();
+    let bases = model.base_pose(1).trans - model.base_pose(0).trans;
     if bases.norm() > 1e-9 {
         bases.normalize()
     } else {

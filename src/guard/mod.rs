@@ -12,10 +12,11 @@ pub mod model;
 pub use data::Data;
 pub use distance::Separation;
 pub use impedance::{ImpedanceState, Repulsion};
-pub use model::{Body, DistanceMode, Gains, GuardConfig, Model};
+pub use model::{Arm, Body, DistanceMode, Gains, GuardConfig, Kinematics, Model, Owner, Pair};
 
-use crate::robot::dynamics;
 use crate::robot::puma560::{limit_violations, point_jacobian, DOF};
+use crate::robot::{chain_dynamics, dynamics};
+use crate::Vec3;
 use nalgebra::Vector6;
 use std::fmt;
 
@@ -74,9 +75,10 @@ impl std::error::Error for Error {}
 /// Everything one step computes.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Output {
-    /// Joint torque corrections of arm 1, `J1ᵀ Δf1` (N·m).
+    /// Joint torque corrections of arm 1, `J1ᵀ Δf1` (N·m); from [`step_into`] on a cell whose
+    /// arm 1 does not have 6 joints, zero (the torques are in the caller's slice).
     pub dtau1: [f64; DOF],
-    /// Joint torque corrections of arm 2, `J2ᵀ Δf2` (N·m).
+    /// Joint torque corrections of arm 2, `J2ᵀ Δf2` (N·m), as `dtau1`.
     pub dtau2: [f64; DOF],
     /// Minimum distance between the arms (m); 0 in contact.
     pub distance: f64,
@@ -90,10 +92,19 @@ pub struct Output {
     /// Unit direction from arm 1 towards arm 2 at the closest pair (world frame): the
     /// repulsion's direction unless the force is shared ([`Output::blended_pairs`] > 1).
     pub normal: [f64; 3],
-    /// Link of arm 1 carrying `p1` (2, 3, 4, or 6 for the wrist + gripper).
+    /// Link of arm 1 carrying `p1` (2, 3, 4, or 6 for the wrist + gripper; for a cell, the
+    /// link's 1-based position among arm 1's moving links; 0 when `p1` is on an obstacle).
     pub link1: u8,
-    /// Link of arm 2 carrying `p2`.
+    /// Link of arm 2 carrying `p2`, as `link1`.
     pub link2: u8,
+    /// Index of the body carrying `p1` among its owner's bodies ([`Model::body`]).
+    pub body1: u32,
+    /// Index of the body carrying `p2`.
+    pub body2: u32,
+    /// Who carries `p1`: arm 1, or an obstacle (when the closest pair is arm 2 and an obstacle).
+    pub owner1: Owner,
+    /// Who carries `p2`: arm 2, or an obstacle (when the closest pair is arm 1 and an obstacle).
+    pub owner2: Owner,
     /// The impedance law's terms, with the repulsion magnitude `F` (N).
     pub repulsion: Repulsion,
     /// Whether the arms touch or overlap.
@@ -106,6 +117,10 @@ pub struct Output {
     pub limit_mask1: u8,
     /// Joints beyond their limits, arm 2.
     pub limit_mask2: u8,
+    /// Joints beyond their limits, arm 1, for up to 64 joints (bit `i` for joint `i + 1`).
+    pub limit_bits1: u64,
+    /// Joints beyond their limits, arm 2, for up to 64 joints.
+    pub limit_bits2: u64,
     /// GJK calls made this step.
     pub gjk_calls: u32,
     /// Most GJK iterations of any call this step.
@@ -128,12 +143,30 @@ pub fn joint_array(arg: &'static str, v: &[f64]) -> Result<[f64; DOF], Error> {
     Ok(a)
 }
 
+/// Checks that `v` has `n` elements, all finite.
+pub fn joint_slice(arg: &'static str, v: &[f64], n: usize) -> Result<(), Error> {
+    if v.len() != n {
+        return Err(Error::WrongLength {
+            arg,
+            expected: n,
+            got: v.len(),
+        });
+    }
+    if let Some(index) = v.iter().position(|x| !x.is_finite()) {
+        return Err(Error::NonFinite { arg, index });
+    }
+    Ok(())
+}
+
 /// One control sample: torque corrections for joint angles `q1, q2` (rad) and velocities
 /// `dq1, dq2` (rad/s) of arms 1 and 2, `dt` seconds after the previous sample.
 ///
 /// Errors (wrong lengths, non-finite values, `dt ≤ 0`, [`Error::Overflow`]) leave the
 /// impedance state untouched. Joint angles beyond the limits are reported in
 /// [`Output::limit_warning`] and computed anyway.
+///
+/// The torques come back in [`Output::dtau1`]/[`Output::dtau2`], so this takes cells whose
+/// arms have 6 joints (the PUMA cell, a UR5 pair); [`step_into`] takes any cell.
 pub fn step(
     model: &Model,
     data: &mut Data,
@@ -143,6 +176,15 @@ pub fn step(
     q2: &[f64],
     dq2: &[f64],
 ) -> Result<Output, Error> {
+    if !model.is_puma() {
+        if model.dof(0) != DOF || model.dof(1) != DOF {
+            return Err(Error::InvalidConfig(
+                "guard::step returns 6-joint torque arrays; use guard::step_into for this cell",
+            ));
+        }
+        let (mut t1, mut t2) = ([0.0; DOF], [0.0; DOF]);
+        return step_into(model, data, dt, q1, dq1, q2, dq2, &mut t1, &mut t2);
+    }
     let q1 = joint_array("q1", q1)?;
     let dq1 = joint_array("dq1", dq1)?;
     let q2 = joint_array("q2", q2)?;
@@ -153,23 +195,25 @@ pub fn step(
     let cfg = model.config();
     let sep = distance::distance_within(model, data, &q1, &q2, cfg.mode, BLEND_REACH);
     let bodies = model.bodies();
+    let arm2 = &model.arm(1).bodies;
     let (v1, v2) = (Vector6::from(dq1), Vector6::from(dq2));
     // Per unit of F: the joint torques on each arm, and ḋ.
     let (mut w1, mut w2, mut d_rate, mut blended) = (Vector6::zeros(), Vector6::zeros(), 0.0, 0);
     if sep.collision || sep.distance <= 0.0 {
         // In contact the distance is pinned at 0 and the force is along the penetration normal.
         let j1 = point_jacobian(&data.frames[0], bodies[sep.body1].frame, &sep.p1);
-        let j2 = point_jacobian(&data.frames[1], bodies[sep.body2].frame, &sep.p2);
+        let j2 = point_jacobian(&data.frames[1], arm2[sep.body2].frame, &sep.p2);
         w1 = j1.transpose() * -sep.normal;
         w2 = j2.transpose() * sep.normal;
         blended = 1;
     } else {
         let mut total = 0.0;
-        for (b1, b2, d, p1, p2) in distance::pairs_within(model, data, sep.distance, BLEND_REACH) {
+        for (pair, d, p1, p2) in distance::pairs_within(model, data, sep.distance, BLEND_REACH) {
+            let (b1, b2) = (pair.side1.1 as usize, pair.side2.1 as usize);
             let weight = (-(d - sep.distance) / BLEND_WIDTH).exp();
             let n = (p2 - p1) / d;
             let j1 = point_jacobian(&data.frames[0], bodies[b1].frame, &p1);
-            let j2 = point_jacobian(&data.frames[1], bodies[b2].frame, &p2);
+            let j2 = point_jacobian(&data.frames[1], arm2[b2].frame, &p2);
             d_rate += weight * n.dot(&(j2 * v2 - j1 * v1));
             w1 += j1.transpose() * (-n * weight);
             w2 += j2.transpose() * (n * weight);
@@ -211,12 +255,18 @@ pub fn step(
         normal: n12.into(),
         link1: sep.link1,
         link2: sep.link2,
+        body1: sep.body1 as u32,
+        body2: sep.body2 as u32,
+        owner1: sep.owner1,
+        owner2: sep.owner2,
         repulsion: rep,
         collision: sep.collision,
         penetration_depth: sep.depth,
         limit_warning: (m1 | m2) != 0,
         limit_mask1: m1,
         limit_mask2: m2,
+        limit_bits1: m1.into(),
+        limit_bits2: m2.into(),
         gjk_calls: sep.gjk_calls,
         gjk_iterations: sep.gjk_iterations,
         blended_pairs: blended,
@@ -258,7 +308,8 @@ fn is_finite(o: &Output) -> bool {
         .all(|x| x.is_finite())
 }
 
-/// The minimum distance for joint angles `q1, q2` only; the impedance state is not touched.
+/// The minimum distance for joint angles `q1, q2` only (of the arms' joint counts); the
+/// impedance state is not touched.
 pub fn distance_only(
     model: &Model,
     data: &mut Data,
@@ -266,7 +317,221 @@ pub fn distance_only(
     q2: &[f64],
     mode: DistanceMode,
 ) -> Result<Separation, Error> {
-    let q1 = joint_array("q1", q1)?;
-    let q2 = joint_array("q2", q2)?;
-    Ok(distance::distance(model, data, &q1, &q2, mode))
+    joint_slice("q1", q1, model.dof(0))?;
+    joint_slice("q2", q2, model.dof(1))?;
+    Ok(distance::distance(model, data, q1, q2, mode))
+}
+
+/// [`step`] for any cell: the torque corrections are written into `dtau1` and `dtau2` (of the
+/// arms' joint counts), and also into [`Output::dtau1`]/[`Output::dtau2`] for 6-joint arms.
+/// On an error nothing is written.
+#[allow(clippy::too_many_arguments)]
+pub fn step_into(
+    model: &Model,
+    data: &mut Data,
+    dt: f64,
+    q1: &[f64],
+    dq1: &[f64],
+    q2: &[f64],
+    dq2: &[f64],
+    dtau1: &mut [f64],
+    dtau2: &mut [f64],
+) -> Result<Output, Error> {
+    let (n1, n2) = (model.dof(0), model.dof(1));
+    joint_slice("q1", q1, n1)?;
+    joint_slice("dq1", dq1, n1)?;
+    joint_slice("q2", q2, n2)?;
+    joint_slice("dq2", dq2, n2)?;
+    for (arg, t, n) in [("dtau1", &*dtau1, n1), ("dtau2", &*dtau2, n2)] {
+        if t.len() != n {
+            return Err(Error::WrongLength {
+                arg,
+                expected: n,
+                got: t.len(),
+            });
+        }
+    }
+    if model.is_puma() {
+        let out = step(model, data, dt, q1, dq1, q2, dq2)?;
+        dtau1.copy_from_slice(&out.dtau1);
+        dtau2.copy_from_slice(&out.dtau2);
+        return Ok(out);
+    }
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(Error::InvalidTimeStep(dt));
+    }
+    let cfg = model.config();
+    let sep = distance::distance_within(model, data, q1, q2, cfg.mode, BLEND_REACH);
+    let dq = [dq1, dq2];
+    data.torque_per_force[0].fill(0.0);
+    data.torque_per_force[1].fill(0.0);
+    let (mut d_rate, mut blended) = (0.0, 0u32);
+    if sep.collision || sep.distance <= 0.0 {
+        let p = model.pairs()[sep.pair];
+        chain_pair_terms(model, data, p, &sep.p1, &sep.p2, &sep.normal, 1.0, dq);
+        blended = 1;
+    } else {
+        let mut total = 0.0;
+        for k in 0..model.pair_count() {
+            let d = data.pair_distance[k];
+            if d > sep.distance + BLEND_REACH {
+                continue;
+            }
+            let (p1, p2) = data.pair_points[k];
+            let weight = (-(d - sep.distance) / BLEND_WIDTH).exp();
+            let n = (p2 - p1) / d;
+            d_rate +=
+                weight * chain_pair_terms(model, data, model.pairs()[k], &p1, &p2, &n, weight, dq);
+            total += weight;
+            blended += 1;
+        }
+        d_rate /= total;
+        for w in &mut data.torque_per_force {
+            for x in w.iter_mut() {
+                *x /= total;
+            }
+        }
+    }
+    let sample = impedance::Sample {
+        d: sep.distance,
+        d_rate,
+        contact: sep.collision,
+        dt,
+    };
+    let effective_mass = if impedance::needs_effective_mass(cfg, sep.distance, sep.collision) {
+        chain_effective_mass(model, data)
+    } else {
+        f64::INFINITY
+    };
+    let (rep, next) = impedance::evaluate(cfg, &data.impedance, &sample, effective_mass);
+    let mut out = Output {
+        distance: sep.distance,
+        distance_rate: d_rate,
+        p1: sep.p1.into(),
+        p2: sep.p2.into(),
+        normal: sep.normal.into(),
+        link1: sep.link1,
+        link2: sep.link2,
+        body1: sep.body1 as u32,
+        body2: sep.body2 as u32,
+        owner1: sep.owner1,
+        owner2: sep.owner2,
+        repulsion: rep,
+        collision: sep.collision,
+        penetration_depth: sep.depth,
+        gjk_calls: sep.gjk_calls,
+        gjk_iterations: sep.gjk_iterations,
+        blended_pairs: blended,
+        ..Output::default()
+    };
+    for (arm, q) in [q1, q2].into_iter().enumerate() {
+        let bits = model.arm(arm).chain().map_or(0, |c| c.limit_mask(q));
+        if arm == 0 {
+            out.limit_bits1 = bits;
+            out.limit_mask1 = bits as u8;
+        } else {
+            out.limit_bits2 = bits;
+            out.limit_mask2 = bits as u8;
+        }
+        out.limit_warning |= model.arm(arm).chain().is_some_and(|c| {
+            q.iter()
+                .zip(c.q_min.iter().zip(&c.q_max))
+                .any(|(v, (lo, hi))| v < lo || v > hi)
+        });
+    }
+    let finite = data
+        .torque_per_force
+        .iter()
+        .flatten()
+        .all(|w| (w * rep.force).is_finite());
+    if !(finite && is_finite(&out) && next.prev_d_rate.is_finite() && next.ddf.is_finite()) {
+        return Err(Error::Overflow);
+    }
+    for (t, w) in dtau1.iter_mut().zip(&data.torque_per_force[0]) {
+        *t = w * rep.force;
+    }
+    for (t, w) in dtau2.iter_mut().zip(&data.torque_per_force[1]) {
+        *t = w * rep.force;
+    }
+    if n1 == DOF {
+        out.dtau1.copy_from_slice(dtau1);
+    }
+    if n2 == DOF {
+        out.dtau2.copy_from_slice(dtau2);
+    }
+    data.impedance = next;
+    Ok(out)
+}
+
+/// For pair `p` of a cell with witness points `p1`, `p2` and unit normal `n` (side 1 towards
+/// side 2): adds `weight` times each arm's joint torques per unit of force to
+/// `data.torque_per_force` (side 1 pushed along `−n`, side 2 along `n`, an obstacle not at all)
+/// and returns the pair's `ḋ = n · (v2 − v1)`.
+#[allow(clippy::too_many_arguments)]
+fn chain_pair_terms(
+    model: &Model,
+    data: &mut Data,
+    p: Pair,
+    p1: &Vec3,
+    p2: &Vec3,
+    n: &Vec3,
+    weight: f64,
+    dq: [&[f64]; 2],
+) -> f64 {
+    let mut rate = 0.0;
+    for ((owner, body), point, sign) in [(p.side1, p1, -1.0), (p.side2, p2, 1.0)] {
+        let arm = owner.index();
+        let Some(chain) = model.arm(arm).chain().filter(|_| arm < 2) else {
+            continue;
+        };
+        let frame = model.body(owner, body as usize).frame;
+        let cols = &mut data.jacobian[arm];
+        chain.point_jacobian(&data.chain_frames[arm], frame, point, cols);
+        let mut v = Vec3::zeros();
+        for ((c, w), qd) in cols
+            .iter()
+            .zip(data.torque_per_force[arm].iter_mut())
+            .zip(dq[arm])
+        {
+            *w += sign * weight * n.dot(c);
+            v += c * *qd;
+        }
+        // Side 1 moving along n closes the gap; side 2 moving along n opens it.
+        rate += sign * n.dot(&v);
+    }
+    rate
+}
+
+/// The arms' effective mass along the normal for the torques per unit force in
+/// `data.torque_per_force`: `1 / Σ wᵀ M⁻¹ w` over the arms the force acts on. Infinite (the
+/// limiter off) where an arm it acts on has no inertia or a singular mass matrix.
+fn chain_effective_mass(model: &Model, data: &mut Data) -> f64 {
+    let mut inverse = 0.0;
+    for arm in 0..2 {
+        let w = &data.torque_per_force[arm];
+        if w.iter().all(|x| *x == 0.0) {
+            continue;
+        }
+        let Some(chain) = model.arm(arm).chain() else {
+            continue;
+        };
+        if !chain.has_inertia() {
+            return f64::INFINITY;
+        }
+        let im = chain_dynamics::inverse_effective_mass(
+            chain,
+            &data.chain_frames[arm],
+            w,
+            &mut data.mass_scratch[arm],
+        );
+        if !im.is_finite() {
+            return f64::INFINITY;
+        }
+        inverse += im;
+    }
+    if inverse > 0.0 {
+        1.0 / inverse
+    } else {
+        f64::INFINITY
+    }
 }

@@ -1,12 +1,21 @@
-//! The immutable description of a guarded cell: two arms' placements, every link body's
-//! polytope and coarse model, the impedance gains and the distance mode.
+//! The immutable description of a guarded cell: the two arms (their kinematics, placements and
+//! collision bodies), fixed obstacles, the body pairs to check, the impedance gains and the
+//! distance mode.
+//!
+//! The paper's cell (two PUMA 560s with the DH kinematics and Table-1 coarse models of
+//! `robot::puma560` and `robot::links`) is built in; any other cell comes from a cell file
+//! ([`crate::cell`]) whose arms are general kinematic chains ([`Chain`]).
 
 use super::Error;
+use crate::cell::{BodyRef, CellError, CellSpec};
 use crate::geometry::gjk::GjkConfig;
 use crate::geometry::primitives::Coarse;
+use crate::geometry::shape::Shape;
+use crate::robot::chain::{Chain, Pose};
 use crate::robot::links::{LinkGeometry, PUMA560_LINKS};
 use crate::robot::puma560::{BasePose, DOF};
 use crate::Vec3;
+use std::path::Path;
 
 /// Largest base-position and body-vertex coordinate magnitude (m). Far beyond any work cell,
 /// and far below where squared distances and GJK's simplex volumes overflow: with a base at
@@ -147,42 +156,203 @@ impl GuardConfig {
     }
 }
 
-/// One collision body of an arm: a convex polytope fixed in a DH frame, and its coarse model.
+/// One collision body: a convex shape fixed in a frame of an arm (or in the world, for an
+/// obstacle), and its coarse model in that frame.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Body {
-    /// The link number reported to users (2, 3, 4, 6 for the PUMA model).
+    /// The link number reported to users: 2, 3, 4, 6 for the PUMA model; for a cell's arm, the
+    /// 1-based position of the body's link among the arm's moving links; 0 for an obstacle.
     pub link: u8,
-    /// The DH frame (1..=6) the body is fixed in; joints 1..=frame move it.
+    /// The frame the body is fixed in: the DH frame (1..=6) for the PUMA model, the index in
+    /// [`Chain::links`] for a cell's arm; unused for an obstacle.
     pub frame: usize,
-    /// Polytope vertices in the link frame.
+    /// Polytope vertices in that frame; empty for a curved primitive ([`Body::primitive`]).
     pub vertices: Vec<Vec3>,
-    /// Coarse model in the link frame; the polytope must lie inside it.
+    /// Coarse model in that frame; the body must lie inside it.
     pub coarse: Coarse,
+    /// A cylinder or sphere with its exact support function, and its pose in the frame; `None`
+    /// for a polytope. (A box is a polytope: its 8 corners are exact.)
+    pub primitive: Option<(Shape, Pose)>,
 }
 
 impl Body {
-    /// The body of a PUMA 560 link as `puma560.md` defines it.
+    /// The body of a PUMA 560 link as `docs/puma560.md` defines it.
     pub fn from_link(link: &LinkGeometry) -> Self {
         Self {
             link: link.link,
             frame: link.frame,
             vertices: link.box_vertices(),
             coarse: link.coarse_model(),
+            primitive: None,
+        }
+    }
+
+    /// A body of `shape` placed at `origin` in frame `frame`, with coarse model `coarse`.
+    pub fn from_shape(
+        link: u8,
+        frame: usize,
+        shape: &Shape,
+        origin: &Pose,
+        coarse: Coarse,
+    ) -> Self {
+        let (vertices, primitive) = match shape {
+            Shape::Hull { vertices } => (vertices.iter().map(|v| origin.apply(v)).collect(), None),
+            Shape::Box { .. } => (
+                shape
+                    .sample_points(0)
+                    .iter()
+                    .map(|v| origin.apply(v))
+                    .collect(),
+                None,
+            ),
+            Shape::Cylinder { .. } | Shape::Sphere { .. } => {
+                (Vec::new(), Some((shape.clone(), *origin)))
+            }
+        };
+        Self {
+            link,
+            frame,
+            vertices,
+            coarse,
+            primitive,
+        }
+    }
+
+    /// A point inside the body, in its frame (the centroid of the vertices, or the primitive's
+    /// centre): where the contact direction falls back to when nothing else defines one.
+    pub fn centre(&self) -> Vec3 {
+        match &self.primitive {
+            Some((_, pose)) => pose.trans,
+            None if !self.vertices.is_empty() => {
+                self.vertices.iter().fold(Vec3::zeros(), |a, v| a + v) / self.vertices.len() as f64
+            }
+            None => Vec3::zeros(),
         }
     }
 }
 
-/// The immutable description the step borrows: configuration, bodies (the same for both arms,
-/// two identical PUMA 560s) and GJK settings.
+/// How an arm's frames are computed from its joint values.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Kinematics {
+    /// The PUMA 560's standard-DH table (`robot::puma560`), based at the configuration's
+    /// `base1`/`base2`.
+    Puma560,
+    /// A general chain from a URDF, based at `base`.
+    Chain {
+        /// The chain.
+        chain: Chain,
+        /// Pose of the chain's root in the world.
+        base: Pose,
+    },
+}
+
+/// One arm of the cell.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Arm {
+    /// Kinematics.
+    pub kinematics: Kinematics,
+    /// Collision bodies.
+    pub bodies: Vec<Body>,
+    /// The name of each body's link (the URDF link name; "link2" etc. for the PUMA model).
+    pub body_names: Vec<String>,
+    /// Joint names (the URDF's; "joint1".."joint6" for the PUMA model).
+    pub joint_names: Vec<String>,
+}
+
+impl Arm {
+    /// Number of joints.
+    pub fn dof(&self) -> usize {
+        match &self.kinematics {
+            Kinematics::Puma560 => DOF,
+            Kinematics::Chain { chain, .. } => chain.dof(),
+        }
+    }
+
+    /// The chain, for an arm built from a cell.
+    pub fn chain(&self) -> Option<&Chain> {
+        match &self.kinematics {
+            Kinematics::Puma560 => None,
+            Kinematics::Chain { chain, .. } => Some(chain),
+        }
+    }
+
+    fn puma(bodies: Vec<Body>) -> Self {
+        let body_names = bodies.iter().map(|b| format!("link{}", b.link)).collect();
+        Self {
+            kinematics: Kinematics::Puma560,
+            bodies,
+            body_names,
+            joint_names: (1..=DOF).map(|i| format!("joint{i}")).collect(),
+        }
+    }
+}
+
+/// Which bodies a side of a pair refers to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Owner {
+    /// Arm 1's bodies (the default, for an [`crate::guard::Output`] not yet computed).
+    #[default]
+    Arm1,
+    /// Arm 2's bodies.
+    Arm2,
+    /// The cell's obstacles.
+    Obstacle,
+}
+
+impl Owner {
+    /// Index of the owner's body lists in [`Model`] and [`crate::guard::Data`]: 0, 1, 2.
+    #[inline]
+    pub const fn index(self) -> usize {
+        match self {
+            Owner::Arm1 => 0,
+            Owner::Arm2 => 1,
+            Owner::Obstacle => 2,
+        }
+    }
+}
+
+/// Two bodies whose distance the guard checks. Side 1 is pushed along `−n`, side 2 along `n`
+/// (`n` from side 1 towards side 2): arm 1 is always side 1 of its pairs and arm 2 side 2, an
+/// obstacle takes the other side.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Pair {
+    /// Owner and body index of side 1.
+    pub side1: (Owner, u16),
+    /// Owner and body index of side 2.
+    pub side2: (Owner, u16),
+}
+
+/// A fixed convex body in the world.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Obstacle {
+    /// Its name.
+    pub name: String,
+    /// The body, in world coordinates.
+    pub body: Body,
+}
+
+/// The immutable description the step borrows: configuration, the two arms, obstacles, the
+/// pairs to check and GJK settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Model {
     config: GuardConfig,
-    bodies: Vec<Body>,
+    name: String,
+    arms: [Arm; 2],
+    obstacles: Vec<Obstacle>,
+    pairs: Vec<Pair>,
     gjk: GjkConfig,
+    warnings: Vec<String>,
 }
 
-/// Degrees of freedom of each arm.
+/// Degrees of freedom of each PUMA 560 arm.
 pub const ARM_DOF: usize = DOF;
+
+/// Most joints an arm of a cell may have.
+pub const MAX_ARM_DOF: usize = 64;
+
+/// Most bodies an arm or the obstacle list may have (pair indices are 32-bit, body indices
+/// 16-bit).
+pub const MAX_BODIES: usize = 4096;
 
 impl Model {
     /// The PUMA 560 cell of the paper (links 2, 3, 4 and the wrist + gripper) with `config`.
@@ -190,37 +360,230 @@ impl Model {
         Self::with_bodies(config, PUMA560_LINKS.iter().map(Body::from_link).collect())
     }
 
-    /// A cell whose arms carry `bodies` instead (for refined polytopes, or other link sets).
+    /// A PUMA 560 cell whose arms carry `bodies` instead (for refined polytopes, or other link
+    /// sets).
     pub fn with_bodies(config: GuardConfig, bodies: Vec<Body>) -> Result<Self, Error> {
         config.validate()?;
         if bodies.is_empty() {
             return Err(Error::InvalidConfig("at least one body per arm is needed"));
         }
         for b in &bodies {
-            if b.vertices.is_empty() || !(1..=DOF).contains(&b.frame) {
+            if !(1..=DOF).contains(&b.frame) {
                 return Err(Error::InvalidConfig(
                     "every body needs vertices and a frame in 1..=6",
                 ));
             }
-            if b.vertices.iter().any(|v| !v.iter().all(|c| c.is_finite())) {
-                return Err(Error::InvalidConfig("body vertices must be finite"));
-            }
-            if b.vertices
-                .iter()
-                .any(|v| v.iter().any(|c| c.abs() > MAX_COORDINATE))
-            {
-                return Err(Error::InvalidConfig(
-                    "body vertices must be within ±1000 m of their frame",
-                ));
-            }
+            check_body(b)?;
         }
         if bodies.len() > u16::MAX as usize {
             return Err(Error::InvalidConfig("too many bodies"));
         }
+        let n = bodies.len();
+        let pairs = (0..n)
+            .flat_map(|i| {
+                (0..n).map(move |j| Pair {
+                    side1: (Owner::Arm1, i as u16),
+                    side2: (Owner::Arm2, j as u16),
+                })
+            })
+            .collect();
         Ok(Self {
             config,
-            bodies,
+            name: "DualArmGuard".to_string(),
+            arms: [Arm::puma(bodies.clone()), Arm::puma(bodies)],
+            obstacles: Vec::new(),
+            pairs,
             gjk: GjkConfig::default(),
+            warnings: Vec::new(),
+        })
+    }
+
+    /// The cell read from the cell file at `path`, with the guard settings of its `[guard]`
+    /// table.
+    pub fn from_cell_file(path: impl AsRef<Path>) -> Result<Self, CellError> {
+        let spec = crate::cell::load(path.as_ref())?;
+        Self::from_cell(&spec).map_err(|e| cell_error(&spec, e))
+    }
+
+    /// The cell described by `text` (a cell file's contents), whose paths are relative to
+    /// `base_dir`.
+    pub fn from_cell_str(text: &str, base_dir: impl AsRef<Path>) -> Result<Self, CellError> {
+        let base_dir = base_dir.as_ref();
+        let spec = crate::cell::load_str(text, base_dir, &base_dir.join("<cell>"))?;
+        Self::from_cell(&spec).map_err(|e| cell_error(&spec, e))
+    }
+
+    /// The guard settings a cell asks for: the defaults with its `[guard]` table applied. Its
+    /// `base1`/`base2` are the defaults and unused: a cell's arms are based by
+    /// [`Model::from_cell_with`].
+    pub fn cell_config(spec: &CellSpec) -> GuardConfig {
+        let mut c = GuardConfig::default();
+        let g = &spec.guard;
+        let set = |v: &mut f64, o: Option<f64>| {
+            if let Some(x) = o {
+                *v = x;
+            }
+        };
+        set(&mut c.gains.k1, g.k1);
+        set(&mut c.gains.k2, g.k2);
+        set(&mut c.gains.k3, g.k3);
+        set(&mut c.d0, g.d0);
+        set(&mut c.force_cap, g.force_cap);
+        set(&mut c.ddf_time_constant, g.ddf_time_constant);
+        set(&mut c.mass_ratio_limit, g.mass_ratio_limit);
+        if let Some(m) = g.distance_mode {
+            c.mode = m;
+        }
+        c
+    }
+
+    /// The cell `spec` with its own guard settings and bases.
+    pub fn from_cell(spec: &CellSpec) -> Result<Self, Error> {
+        Self::from_cell_with(
+            spec,
+            Self::cell_config(spec),
+            [spec.arms[0].base, spec.arms[1].base],
+        )
+    }
+
+    /// The cell `spec` with guard settings `config` (its `base1`/`base2` unused) and the arms'
+    /// roots at `bases`.
+    pub fn from_cell_with(
+        spec: &CellSpec,
+        config: GuardConfig,
+        bases: [Pose; 2],
+    ) -> Result<Self, Error> {
+        config.validate()?;
+        for b in &bases {
+            if !b.is_finite() {
+                return Err(Error::InvalidConfig("base poses must be finite"));
+            }
+            if b.trans.iter().any(|c| c.abs() > MAX_COORDINATE) {
+                return Err(Error::InvalidConfig(
+                    "base positions must be within ±1000 m of the origin",
+                ));
+            }
+        }
+        let mut warnings = Vec::new();
+        let mut arms = Vec::with_capacity(2);
+        for (k, (a, base)) in spec.arms.iter().zip(bases).enumerate() {
+            let chain = &a.chain;
+            if chain.dof() == 0 || chain.dof() > MAX_ARM_DOF {
+                return Err(Error::InvalidConfig("an arm needs 1 to 64 joints"));
+            }
+            if a.bodies.is_empty() || a.bodies.len() > MAX_BODIES {
+                return Err(Error::InvalidConfig(
+                    "every arm needs 1 to 4096 collision bodies",
+                ));
+            }
+            // Reported link numbers: positions among the moving links that carry bodies,
+            // in chain order.
+            let mut moving: Vec<usize> = a.bodies.iter().map(|b| b.link).collect();
+            moving.sort_unstable();
+            moving.dedup();
+            let mut bodies = Vec::with_capacity(a.bodies.len());
+            for b in &a.bodies {
+                if b.link >= chain.links.len() {
+                    return Err(Error::InvalidConfig("a body's link is not in its chain"));
+                }
+                let pos = moving.iter().position(|&l| l == b.link).unwrap_or(0) + 1;
+                let coarse = crate::geometry::fit::coarse_model(&b.shape, &b.origin);
+                let body =
+                    Body::from_shape(pos.min(255) as u8, b.link, &b.shape, &b.origin, coarse);
+                check_body(&body)?;
+                bodies.push(body);
+            }
+            if !chain.has_inertia() {
+                warnings.push(format!(
+                    "arm {}: no link has an <inertial>; the effective-mass limiter is off for this arm",
+                    k + 1
+                ));
+            } else if let Some(l) = a
+                .bodies
+                .iter()
+                .find(|b| chain.links[b.link].inertial.is_none())
+            {
+                warnings.push(format!(
+                    "arm {}: link '{}' has no <inertial>; the effective mass uses the links that have one",
+                    k + 1,
+                    l.link_name
+                ));
+            }
+            arms.push(Arm {
+                kinematics: Kinematics::Chain {
+                    chain: chain.clone(),
+                    base,
+                },
+                bodies,
+                body_names: a.bodies.iter().map(|b| b.link_name.clone()).collect(),
+                joint_names: chain.joint_names.clone(),
+            });
+        }
+        let mut obstacles = Vec::with_capacity(spec.obstacles.len());
+        for o in &spec.obstacles {
+            let coarse = crate::geometry::fit::coarse_model(&o.shape, &o.pose);
+            let body = Body::from_shape(0, 0, &o.shape, &o.pose, coarse);
+            check_body(&body)?;
+            obstacles.push(Obstacle {
+                name: o.name.clone(),
+                body,
+            });
+        }
+        if obstacles.len() > MAX_BODIES {
+            return Err(Error::InvalidConfig("at most 4096 obstacles"));
+        }
+        let [arm1, arm2]: [Arm; 2] = arms
+            .try_into()
+            .map_err(|_| Error::InvalidConfig("a cell has exactly two arms"))?;
+        let ignored = |s1: (Owner, usize), s2: (Owner, usize)| {
+            spec.ignore_pairs.iter().any(|(a, b)| {
+                let hit = |r: &BodyRef, s: (Owner, usize)| match (r, s.0) {
+                    (BodyRef::Arm1(n), Owner::Arm1) => arm1.body_names[s.1] == *n,
+                    (BodyRef::Arm2(n), Owner::Arm2) => arm2.body_names[s.1] == *n,
+                    (BodyRef::Obstacle(n), Owner::Obstacle) => obstacles[s.1].name == *n,
+                    _ => false,
+                };
+                (hit(a, s1) && hit(b, s2)) || (hit(a, s2) && hit(b, s1))
+            })
+        };
+        let mut pairs = Vec::new();
+        let mut push = |s1: (Owner, usize), s2: (Owner, usize)| {
+            if !ignored(s1, s2) {
+                pairs.push(Pair {
+                    side1: (s1.0, s1.1 as u16),
+                    side2: (s2.0, s2.1 as u16),
+                });
+            }
+        };
+        for i in 0..arm1.bodies.len() {
+            for j in 0..arm2.bodies.len() {
+                push((Owner::Arm1, i), (Owner::Arm2, j));
+            }
+        }
+        for o in 0..obstacles.len() {
+            for i in 0..arm1.bodies.len() {
+                push((Owner::Arm1, i), (Owner::Obstacle, o));
+            }
+            for j in 0..arm2.bodies.len() {
+                push((Owner::Obstacle, o), (Owner::Arm2, j));
+            }
+        }
+        if pairs.is_empty() {
+            return Err(Error::InvalidConfig(
+                "the pair filter leaves no pair to check",
+            ));
+        }
+        if pairs.len() > u32::MAX as usize / 2 {
+            return Err(Error::InvalidConfig("too many body pairs"));
+        }
+        Ok(Self {
+            config,
+            name: spec.name.clone(),
+            arms: [arm1, arm2],
+            obstacles,
+            pairs,
+            gjk: GjkConfig::default(),
+            warnings,
         })
     }
 
@@ -229,9 +592,76 @@ impl Model {
         &self.config
     }
 
-    /// The collision bodies of each arm.
+    /// The cell's name ("DualArmGuard" for the built-in PUMA cell).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Whether this is the built-in PUMA 560 cell (6 joints per arm, yaw-only bases from the
+    /// configuration).
+    pub fn is_puma(&self) -> bool {
+        matches!(self.arms[0].kinematics, Kinematics::Puma560)
+    }
+
+    /// Arm `arm` (0 or 1).
+    pub fn arm(&self, arm: usize) -> &Arm {
+        &self.arms[arm.min(1)]
+    }
+
+    /// Joints of arm `arm` (0 or 1).
+    pub fn dof(&self, arm: usize) -> usize {
+        self.arm(arm).dof()
+    }
+
+    /// The collision bodies of arm 1 (for the PUMA cell, of each arm).
     pub fn bodies(&self) -> &[Body] {
-        &self.bodies
+        &self.arms[0].bodies
+    }
+
+    /// Number of bodies of `owner`.
+    #[inline]
+    pub fn body_count(&self, owner: Owner) -> usize {
+        match owner {
+            Owner::Arm1 => self.arms[0].bodies.len(),
+            Owner::Arm2 => self.arms[1].bodies.len(),
+            Owner::Obstacle => self.obstacles.len(),
+        }
+    }
+
+    /// Body `index` of `owner`.
+    #[inline]
+    pub fn body(&self, owner: Owner, index: usize) -> &Body {
+        match owner {
+            Owner::Arm1 => &self.arms[0].bodies[index],
+            Owner::Arm2 => &self.arms[1].bodies[index],
+            Owner::Obstacle => &self.obstacles[index].body,
+        }
+    }
+
+    /// The name of body `index` of `owner`: its link's name, or the obstacle's.
+    pub fn body_name(&self, owner: Owner, index: usize) -> &str {
+        match owner {
+            Owner::Arm1 => &self.arms[0].body_names[index],
+            Owner::Arm2 => &self.arms[1].body_names[index],
+            Owner::Obstacle => &self.obstacles[index].name,
+        }
+    }
+
+    /// The fixed obstacles.
+    pub fn obstacles(&self) -> &[Obstacle] {
+        &self.obstacles
+    }
+
+    /// The body pairs checked, in pair-index order (for the PUMA cell, arm 1's body `i` against
+    /// arm 2's body `j` at index `i·n + j`).
+    pub fn pairs(&self) -> &[Pair] {
+        &self.pairs
+    }
+
+    /// Things the model could not do as the cell asked and does differently (e.g. the limiter
+    /// off for an arm without inertia), for the caller to log.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
     }
 
     /// GJK settings.
@@ -239,7 +669,7 @@ impl Model {
         &self.gjk
     }
 
-    /// The base of arm `arm` (0 or 1).
+    /// The base of PUMA arm `arm` (0 or 1), from the configuration.
     pub fn base(&self, arm: usize) -> &BasePose {
         if arm == 0 {
             &self.config.base1
@@ -248,8 +678,58 @@ impl Model {
         }
     }
 
-    /// Number of link pairs between the two arms.
+    /// The pose of arm `arm`'s root in the world.
+    pub fn base_pose(&self, arm: usize) -> Pose {
+        match &self.arm(arm).kinematics {
+            Kinematics::Puma560 => {
+                let b = self.base(arm);
+                Pose {
+                    rot: b.rotation(),
+                    trans: b.origin(),
+                }
+            }
+            Kinematics::Chain { base, .. } => *base,
+        }
+    }
+
+    /// Number of body pairs checked.
     pub fn pair_count(&self) -> usize {
-        self.bodies.len() * self.bodies.len()
+        self.pairs.len()
+    }
+}
+
+fn check_body(b: &Body) -> Result<(), Error> {
+    if b.vertices.is_empty() && b.primitive.is_none() {
+        return Err(Error::InvalidConfig(
+            "every body needs vertices and a frame in 1..=6",
+        ));
+    }
+    if b.vertices.iter().any(|v| !v.iter().all(|c| c.is_finite())) {
+        return Err(Error::InvalidConfig("body vertices must be finite"));
+    }
+    if b.vertices
+        .iter()
+        .any(|v| v.iter().any(|c| c.abs() > MAX_COORDINATE))
+    {
+        return Err(Error::InvalidConfig(
+            "body vertices must be within ±1000 m of their frame",
+        ));
+    }
+    if let Some((_, pose)) = &b.primitive {
+        if !pose.is_finite() || pose.trans.iter().any(|c| c.abs() > MAX_COORDINATE) {
+            return Err(Error::InvalidConfig(
+                "body vertices must be within ±1000 m of their frame",
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn cell_error(spec: &CellSpec, e: Error) -> CellError {
+    CellError {
+        file: spec.files.first().cloned().unwrap_or_default(),
+        line: None,
+        key: None,
+        message: e.to_string(),
     }
 }
