@@ -34,6 +34,12 @@
 #define DAG_DOF 6
 
 /**
+ * Most joints an arm of a cell may have (a cell file with more is refused): the width of
+ * `DagCellOutput`'s limit bitsets, and a size for joint arrays that fit any guard.
+ */
+#define DAG_MAX_DOF 64
+
+/**
  * The result of every fallible call.
  *
  * The numeric values are part of the ABI and never change.
@@ -51,7 +57,8 @@ typedef enum DagStatus {
    * An argument is out of range: a negative or zero time step, an unknown distance mode, a
    * configuration value outside its domain, finite step inputs whose result would overflow
    * (joint velocities near 1e300 rad/s, a subnormal time step), polytope coordinates beyond
-   * ±1e100.
+   * ±1e100, an index or owner code beyond its range, a cell file that cannot be read or is
+   * invalid (`dag_last_error` then names the file, line and key).
    */
   DAG_INVALID_ARGUMENT = 2,
   /**
@@ -59,7 +66,9 @@ typedef enum DagStatus {
    */
   DAG_NON_FINITE = 3,
   /**
-   * An array length is wrong: a vertex array that is empty or not a multiple of 3 doubles.
+   * An array length is wrong: a vertex array that is empty or not a multiple of 3 doubles, a
+   * joint array whose length is not its arm's joint count, an output array or text buffer
+   * too small for the result.
    */
   DAG_WRONG_LENGTH = 4,
   /**
@@ -72,7 +81,8 @@ typedef enum DagStatus {
 /**
  * An opaque guard instance: the immutable model and its workspace.
  *
- * Created by `dag_guard_new`, owned by the caller, released by `dag_guard_free`. A handle is
+ * Created by `dag_guard_new` or `dag_guard_new_from_cell`, owned by the caller, released by
+ * `dag_guard_free`. A handle is
  * not thread-safe: use one from one thread at a time (it may move between threads). Separate
  * handles are independent, and the library has no global state, so one handle per thread
  * needs no locking.
@@ -292,6 +302,202 @@ typedef struct DagSeparation {
 } DagSeparation;
 
 /**
+ * Who carries a body (a `DAG_OWNER_*` value): an arm or the cell's fixed obstacles.
+ */
+typedef uint32_t DagOwner;
+
+/**
+ * Everything one `dag_guard_step_n` computes apart from the torques (which go to the
+ * caller's arrays): `DagOutput` for arms of any joint count, with the closest bodies named.
+ *
+ * The closest pair is between arm 1 and arm 2, or between an arm and an obstacle: side 1 is
+ * arm 1 or an obstacle facing arm 2, side 2 is arm 2 or an obstacle facing arm 1 (`owner1`,
+ * `owner2` say which). An obstacle does not move and takes no torque.
+ */
+typedef struct DagCellOutput {
+  /**
+   * Minimum distance between the closest bodies (m); 0 in contact.
+   */
+  double distance;
+  /**
+   * Its rate from the joint velocities (m/s); 0 in contact.
+   */
+  double distance_rate;
+  /**
+   * Closest point on side 1 (world frame, m).
+   */
+  double p1[3];
+  /**
+   * Closest point on side 2 (world frame, m).
+   */
+  double p2[3];
+  /**
+   * Unit direction from side 1 towards side 2 along which the repulsion acts.
+   */
+  double normal[3];
+  /**
+   * Repulsion magnitude (N), as `DagOutput::force`.
+   */
+  double force;
+  /**
+   * `z = 1/d − 1/d0` (1/m).
+   */
+  double z;
+  /**
+   * `f = max(z, 0)`.
+   */
+  double f;
+  /**
+   * `f'` (1/(m·s)).
+   */
+  double df;
+  /**
+   * Filtered `f''` (1/(m·s²)).
+   */
+  double ddf;
+  /**
+   * As `DagOutput::damping_scale`.
+   */
+  double damping_scale;
+  /**
+   * As `DagOutput::inertia_scale`.
+   */
+  double inertia_scale;
+  /**
+   * As `DagOutput::effective_mass` (kg); `INFINITY` where not needed or unknown (an arm
+   * without inertial data).
+   */
+  double effective_mass;
+  /**
+   * How deep the closest bodies overlap in contact (m); 0 when separated.
+   */
+  double penetration_depth;
+  /**
+   * Joints of arm 1 beyond their limits: bit `i` for joint `i + 1` (for the PUMA guard the
+   * low 8 bits are `DagOutput::limit_mask1`). An arm has at most `DAG_MAX_DOF` joints.
+   */
+  uint64_t limit_bits1;
+  /**
+   * Joints of arm 2 beyond their limits.
+   */
+  uint64_t limit_bits2;
+  /**
+   * Link carrying `p1`: for the PUMA guard 2, 3, 4 or 6 as `DagOutput::link1`; for a cell,
+   * the 1-based position of the link among arm 1's links that carry bodies, in chain order;
+   * 0 for an obstacle.
+   */
+  uint32_t link1;
+  /**
+   * Link carrying `p2`, as `link1`.
+   */
+  uint32_t link2;
+  /**
+   * Index of the body carrying `p1` among its owner's bodies (`dag_guard_body_name`).
+   */
+  uint32_t body1;
+  /**
+   * Index of the body carrying `p2` among its owner's bodies.
+   */
+  uint32_t body2;
+  /**
+   * Who carries `p1`: `DAG_OWNER_ARM1` or `DAG_OWNER_OBSTACLE`.
+   */
+  DagOwner owner1;
+  /**
+   * Who carries `p2`: `DAG_OWNER_ARM2` or `DAG_OWNER_OBSTACLE`.
+   */
+  DagOwner owner2;
+  /**
+   * GJK calls made this step.
+   */
+  uint32_t gjk_calls;
+  /**
+   * Most GJK iterations of any call this step.
+   */
+  uint32_t gjk_iterations;
+  /**
+   * Body pairs sharing the force: 1 unless another pair is within 12 mm of the closest.
+   */
+  uint32_t blended_pairs;
+  /**
+   * Whether the closest bodies touch or overlap.
+   */
+  bool collision;
+  /**
+   * Whether any joint is beyond its limit (the step still computes).
+   */
+  bool limit_warning;
+} DagCellOutput;
+
+/**
+ * The closest pair of bodies, from `dag_guard_distance_n`: `DagSeparation` with the bodies
+ * named. Sides as in `DagCellOutput`.
+ */
+typedef struct DagCellSeparation {
+  /**
+   * Minimum distance (m); 0 in contact.
+   */
+  double distance;
+  /**
+   * Closest point on side 1 (world frame, m).
+   */
+  double p1[3];
+  /**
+   * Closest point on side 2 (world frame, m).
+   */
+  double p2[3];
+  /**
+   * Unit direction from side 1 towards side 2 (in contact: a documented stand-in, see the
+   * Rust `Separation::collision`).
+   */
+  double normal[3];
+  /**
+   * How deep the closest bodies overlap in contact (m); 0 when separated.
+   */
+  double penetration_depth;
+  /**
+   * Link carrying `p1`, as `DagCellOutput::link1`.
+   */
+  uint32_t link1;
+  /**
+   * Link carrying `p2`.
+   */
+  uint32_t link2;
+  /**
+   * Index of the body carrying `p1` among its owner's bodies.
+   */
+  uint32_t body1;
+  /**
+   * Index of the body carrying `p2` among its owner's bodies.
+   */
+  uint32_t body2;
+  /**
+   * Who carries `p1`: `DAG_OWNER_ARM1` or `DAG_OWNER_OBSTACLE`.
+   */
+  DagOwner owner1;
+  /**
+   * Who carries `p2`: `DAG_OWNER_ARM2` or `DAG_OWNER_OBSTACLE`.
+   */
+  DagOwner owner2;
+  /**
+   * Index of the closest pair among the pairs the guard checks.
+   */
+  uint32_t pair;
+  /**
+   * GJK calls made.
+   */
+  uint32_t gjk_calls;
+  /**
+   * Most GJK iterations of any call.
+   */
+  uint32_t gjk_iterations;
+  /**
+   * Whether the closest bodies touch or overlap.
+   */
+  bool collision;
+} DagCellSeparation;
+
+/**
  * How a GJK query ended (a `DAG_GJK_*` value).
  */
 typedef uint32_t DagGjkStatus;
@@ -336,6 +542,21 @@ typedef struct DagProximity {
  * GJK on every link pair (the paper's baseline, and the reference).
  */
 #define DAG_MODE_ALL_PAIRS 1
+
+/**
+ * Arm 1's bodies.
+ */
+#define DAG_OWNER_ARM1 0
+
+/**
+ * Arm 2's bodies.
+ */
+#define DAG_OWNER_ARM2 1
+
+/**
+ * The cell's obstacles (a PUMA guard has none).
+ */
+#define DAG_OWNER_OBSTACLE 2
 
 /**
  * The distance met the tolerance (about 1e-10 m), or the hulls were found to intersect.
@@ -401,12 +622,33 @@ enum DagStatus dag_config_default(struct DagConfig *out);
 enum DagStatus dag_guard_new(const struct DagConfig *config, struct DagGuard **out);
 
 /**
- * Releases a guard created by `dag_guard_new`. NULL is ignored. The handle must not be used
- * afterwards.
+ * Creates a guard for the cell described by the cell file at `path` (a NUL-terminated path,
+ * relative to the working directory or absolute; the files it names are relative to it) and
+ * stores it in `*out` (NULL on failure). The gains, `d0`, force cap, filter and distance mode
+ * are the cell's `[guard]` table over the `dag_config_default` values; the arms' bases come
+ * from the cell file.
+ *
+ * A cell file that cannot be read or is not valid (a missing file, a URDF error, a missing
+ * key) gives `DAG_INVALID_ARGUMENT`, and `dag_last_error` gives the loader's message:
+ * the file, the line and key where known, and the problem, e.g.
+ * `"dag_guard_new_from_cell: cells/pair.toml:7: arm[1].urdf: no such file"`.
+ *
+ * The caller owns the new handle and must release it with `dag_guard_free`. Creation reads
+ * files and allocates; stepping afterwards does neither.
  *
  * # Safety
- * `guard` is NULL or a handle from `dag_guard_new` not yet freed, not in use by another
- * thread.
+ * `path` is NULL or points to a NUL-terminated string; `out` is NULL or points to writable
+ * memory for one pointer.
+ */
+enum DagStatus dag_guard_new_from_cell(const char *path, struct DagGuard **out);
+
+/**
+ * Releases a guard created by `dag_guard_new` or `dag_guard_new_from_cell`. NULL is ignored.
+ * The handle must not be used afterwards.
+ *
+ * # Safety
+ * `guard` is NULL or a handle from `dag_guard_new` or `dag_guard_new_from_cell` not yet
+ * freed, not in use by another thread.
  */
 void dag_guard_free(struct DagGuard *guard);
 
@@ -425,9 +667,10 @@ enum DagStatus dag_guard_reset(struct DagGuard *guard);
  * the previous sample. Writes `*out`.
  *
  * Never allocates. On failure (`DAG_NULL_POINTER`, `DAG_NON_FINITE` for NaN/inf in any
- * input, `DAG_INVALID_ARGUMENT` for `dt <= 0` or finite inputs whose result would overflow)
- * the guard's state and `*out` are unchanged: a successful call's outputs are all finite.
- * Joint angles beyond the limits are not an error: they set `limit_warning`.
+ * input, `DAG_INVALID_ARGUMENT` for `dt <= 0` or finite inputs whose result would overflow,
+ * `DAG_WRONG_LENGTH` on a cell whose arms do not both have `DAG_DOF` joints: use
+ * `dag_guard_step_n`) the guard's state and `*out` are unchanged: a successful call's outputs
+ * are all finite. Joint angles beyond the limits are not an error: they set `limit_warning`.
  *
  * # Safety
  * `guard` is NULL or a live handle not in use by another thread; each array pointer is NULL
@@ -446,7 +689,8 @@ enum DagStatus dag_guard_step(struct DagGuard *guard,
  * rad), found with `mode` (a `DAG_MODE_*` value, independent of the configured one). Writes
  * `*out`. The guard's impedance state is not touched, so this can be called between steps.
  *
- * Never allocates. `DAG_INVALID_ARGUMENT` for an unknown mode.
+ * Never allocates. `DAG_INVALID_ARGUMENT` for an unknown mode; `DAG_WRONG_LENGTH` on a cell
+ * whose arms do not both have `DAG_DOF` joints (use `dag_guard_distance_n`).
  *
  * # Safety
  * `guard` is NULL or a live handle not in use by another thread; `q1`, `q2` are NULL or point
@@ -457,6 +701,157 @@ enum DagStatus dag_guard_distance(struct DagGuard *guard,
                                   const double *q2,
                                   DagDistanceMode mode,
                                   struct DagSeparation *out);
+
+/**
+ * The joint counts of the guard's arms: `*n1` for arm 1, `*n2` for arm 2 (6 and 6 for a
+ * guard from `dag_guard_new`). They are the lengths the `_n` calls require.
+ *
+ * # Safety
+ * `guard` is NULL or a live handle not in use by another thread; `n1`, `n2` are NULL or
+ * writable for one `size_t` each.
+ */
+enum DagStatus dag_guard_dof(const struct DagGuard *guard, size_t *n1, size_t *n2);
+
+/**
+ * One control sample for arms of any joint count (`dag_guard_dof`): `dag_guard_step` with
+ * each array's length given, and the torque corrections written to the caller's arrays.
+ *
+ * `q1`, `dq1` hold `q1_len`, `dq1_len` doubles, which must both equal arm 1's joint count;
+ * `q2`, `dq2` likewise for arm 2 (rad, rad/s; prismatic joints m, m/s). `dt` is the time since
+ * the previous sample (s, > 0). On success exactly arm 1's joint count of values is written
+ * to `dtau1` (N·m; N for a prismatic joint) and arm 2's to `dtau2`; their capacities
+ * `dtau1_cap`, `dtau2_cap` may be larger (a `DAG_MAX_DOF` array fits every guard). Writes
+ * `*out`.
+ *
+ * Works on every guard: on one from `dag_guard_new` it computes exactly what
+ * `dag_guard_step` does. Never allocates. Statuses: `DAG_NULL_POINTER`; `DAG_WRONG_LENGTH`
+ * for a length other than the joint count or a capacity below it; `DAG_NON_FINITE` for NaN or
+ * infinity in an input; `DAG_INVALID_ARGUMENT` for `dt <= 0` or finite inputs whose result
+ * would overflow. On failure the guard's state, the torque arrays and `*out` are unchanged.
+ * The torque arrays may alias the inputs.
+ *
+ * # Safety
+ * `guard` is NULL or a live handle not in use by another thread; each input array is NULL or
+ * readable for its length in doubles; each torque array is NULL or writable for its capacity
+ * in doubles; `out` is NULL or writable for one `DagCellOutput`.
+ */
+enum DagStatus dag_guard_step_n(struct DagGuard *guard,
+                                double dt,
+                                const double *q1,
+                                size_t q1_len,
+                                const double *dq1,
+                                size_t dq1_len,
+                                const double *q2,
+                                size_t q2_len,
+                                const double *dq2,
+                                size_t dq2_len,
+                                double *dtau1,
+                                size_t dtau1_cap,
+                                double *dtau2,
+                                size_t dtau2_cap,
+                                struct DagCellOutput *out);
+
+/**
+ * The minimum distance at joint values `q1` (`q1_len` doubles, arm 1's joint count) and `q2`
+ * (`q2_len`, arm 2's), found with `mode` (a `DAG_MODE_*` value), with the closest bodies
+ * named: `dag_guard_distance` for any guard. Writes `*out`. The guard's impedance state is
+ * not touched.
+ *
+ * Never allocates. `DAG_WRONG_LENGTH` for a length other than the joint count,
+ * `DAG_NON_FINITE` for NaN or infinity, `DAG_INVALID_ARGUMENT` for an unknown mode.
+ *
+ * # Safety
+ * `guard` is NULL or a live handle not in use by another thread; `q1`, `q2` are NULL or
+ * readable for their lengths in doubles; `out` is NULL or writable for one
+ * `DagCellSeparation`.
+ */
+enum DagStatus dag_guard_distance_n(struct DagGuard *guard,
+                                    const double *q1,
+                                    size_t q1_len,
+                                    const double *q2,
+                                    size_t q2_len,
+                                    DagDistanceMode mode,
+                                    struct DagCellSeparation *out);
+
+/**
+ * The number of bodies `owner` (a `DAG_OWNER_*` value) has, in `*count`: the range of the
+ * body indices in `DagCellOutput` and `dag_guard_body_name` (4 per arm and no obstacles for
+ * a guard from `dag_guard_new`).
+ *
+ * `DAG_INVALID_ARGUMENT` for an unknown owner.
+ *
+ * # Safety
+ * `guard` is NULL or a live handle not in use by another thread; `count` is NULL or writable
+ * for one `size_t`.
+ */
+enum DagStatus dag_guard_body_count(const struct DagGuard *guard, DagOwner owner, size_t *count);
+
+/**
+ * Copies the name of body `index` of `owner` (a `DAG_OWNER_*` value) into `buf`: the URDF
+ * name of the link that carries it, or the obstacle's name from the cell file (`"link2"`,
+ * `"link3"`, `"link4"`, `"link6"` for the PUMA guard). For logs: pair it with `owner1`,
+ * `body1` of a `DagCellOutput`.
+ *
+ * The text is UTF-8 and NUL-terminated; `*len` (if `len` is not NULL) receives its length in
+ * bytes without the NUL. `buf` needs room for `*len + 1` bytes: pass `buf` NULL and `cap` 0
+ * to ask for the length only. Nothing is transferred: the caller owns `buf`.
+ *
+ * `DAG_NULL_POINTER` for a NULL `guard`, or a NULL `buf` with `cap` > 0;
+ * `DAG_INVALID_ARGUMENT` for an unknown owner or an index beyond `dag_guard_body_count`;
+ * `DAG_WRONG_LENGTH` when `cap` is too small (nothing is written then; the message says how
+ * many bytes are needed).
+ *
+ * # Safety
+ * `guard` is NULL or a live handle not in use by another thread; `buf` is NULL or writable
+ * for `cap` bytes; `len` is NULL or writable for one `size_t`.
+ */
+enum DagStatus dag_guard_body_name(const struct DagGuard *guard,
+                                   DagOwner owner,
+                                   size_t index,
+                                   char *buf,
+                                   size_t cap,
+                                   size_t *len);
+
+/**
+ * Copies the name of joint `index` of arm `arm` (`DAG_OWNER_ARM1` or `DAG_OWNER_ARM2`) into
+ * `buf`: the URDF joint name (`"joint1"` to `"joint6"` for the PUMA guard), in the order of
+ * the joint arrays. Buffer, length and statuses as `dag_guard_body_name`;
+ * `DAG_INVALID_ARGUMENT` also for `DAG_OWNER_OBSTACLE`.
+ *
+ * # Safety
+ * As `dag_guard_body_name`.
+ */
+enum DagStatus dag_guard_joint_name(const struct DagGuard *guard,
+                                    DagOwner arm,
+                                    size_t index,
+                                    char *buf,
+                                    size_t cap,
+                                    size_t *len);
+
+/**
+ * The number of warnings the guard's model has, in `*count`: things a cell asked for that the
+ * guard does differently, e.g. the effective-mass limiter off for an arm whose URDF gives no
+ * inertia. 0 for a guard from `dag_guard_new`. Read them with `dag_guard_warning`.
+ *
+ * # Safety
+ * `guard` is NULL or a live handle not in use by another thread; `count` is NULL or writable
+ * for one `size_t`.
+ */
+enum DagStatus dag_guard_warning_count(const struct DagGuard *guard, size_t *count);
+
+/**
+ * Copies warning `index` (below `dag_guard_warning_count`) into `buf`. Buffer, length and
+ * statuses as `dag_guard_body_name`.
+ *
+ * # Safety
+ * `guard` is NULL or a live handle not in use by another thread; `buf` is NULL or writable
+ * for `cap` bytes; `len` is NULL or writable for one `size_t`.
+ */
+enum DagStatus dag_guard_warning(const struct DagGuard *guard,
+                                 size_t index,
+                                 char *buf,
+                                 size_t cap,
+                                 size_t *len);
 
 /**
  * The distance between the convex hulls of two vertex sets, with witness points: `a` holds

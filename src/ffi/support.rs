@@ -2,14 +2,20 @@
 //! conversion. Nothing here is exported.
 
 use super::{
-    DagConfig, DagDistanceMode, DagStatus, DAG_DOF, DAG_MODE_ALL_PAIRS, DAG_MODE_HIERARCHICAL,
+    DagConfig, DagDistanceMode, DagOwner, DagStatus, DAG_DOF, DAG_MAX_DOF, DAG_MODE_ALL_PAIRS,
+    DAG_MODE_HIERARCHICAL, DAG_OWNER_ARM1, DAG_OWNER_ARM2, DAG_OWNER_OBSTACLE,
 };
-use crate::guard::{self, DistanceMode, Gains, GuardConfig};
+use crate::guard::{self, DistanceMode, Gains, GuardConfig, Model, Owner};
 use crate::robot::puma560::BasePose;
 use crate::Vec3;
 use libc::c_char;
 use std::cell::RefCell;
-use std::ffi::CString;
+use std::ffi::{CStr, CString};
+use std::path::PathBuf;
+
+// The joint buffers of the `_n` calls hold every arm a model accepts, and the limit bitsets of
+// `DagCellOutput` have a bit for each of its joints.
+const _: () = assert!(DAG_MAX_DOF == guard::model::MAX_ARM_DOF && DAG_MAX_DOF <= 64);
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// Why a call failed: the status to return and the message for `dag_last_error`.
@@ -126,6 +132,172 @@ pub(super) unsafe fn joints(p: *const f64, arg: &str) -> Result<[f64; DAG_DOF], 
         *v = unsafe { p.add(i).read_unaligned() };
     }
     Ok(a)
+}
+
+/// Checks that the caller's `len` elements are `want`, the joint count of `arm` (1 or 2).
+pub(super) fn exact_len(arg: &str, len: usize, want: usize, arm: usize) -> Result<(), Failure> {
+    if len == want {
+        return Ok(());
+    }
+    Err(Failure::new(
+        DagStatus::DAG_WRONG_LENGTH,
+        format!("{arg} is {len}; arm {arm} has {want} joints (see dag_guard_dof)"),
+    ))
+}
+
+/// Checks that an output array of capacity `cap` has room for `want` values.
+pub(super) fn room(arg: &str, cap: usize, want: usize, arm: usize) -> Result<(), Failure> {
+    if cap >= want {
+        return Ok(());
+    }
+    Err(Failure::new(
+        DagStatus::DAG_WRONG_LENGTH,
+        format!("{arg} is {cap}; arm {arm} has {want} joints, so it needs room for {want} doubles"),
+    ))
+}
+
+/// Copies `len` doubles (at most [`DAG_MAX_DOF`], checked by the caller against the model) into
+/// a stack buffer, so that the step needs neither aligned input nor an allocation.
+///
+/// # Safety
+/// `p` is non-NULL and points to `len` readable doubles.
+pub(super) unsafe fn joint_buffer(p: *const f64, len: usize) -> [f64; DAG_MAX_DOF] {
+    let mut a = [0.0; DAG_MAX_DOF];
+    for (i, v) in a.iter_mut().enumerate().take(len) {
+        // SAFETY: `i < len` doubles are readable by contract.
+        *v = unsafe { p.add(i).read_unaligned() };
+    }
+    a
+}
+
+/// The model's own check of a joint count, for the 6-joint calls on a cell of other arms.
+pub(super) fn six_joints(model: &Model, call: &str) -> Result<(), Failure> {
+    let (n1, n2) = (model.dof(0), model.dof(1));
+    if n1 == DAG_DOF && n2 == DAG_DOF {
+        return Ok(());
+    }
+    Err(Failure::new(
+        DagStatus::DAG_WRONG_LENGTH,
+        format!(
+            "this guard's arms have {n1} and {n2} joints, but {call} takes {DAG_DOF} per arm; \
+             use {call}_n"
+        ),
+    ))
+}
+
+pub(super) fn owner_from_c(owner: DagOwner, arg: &str) -> Result<Owner, Failure> {
+    match owner {
+        DAG_OWNER_ARM1 => Ok(Owner::Arm1),
+        DAG_OWNER_ARM2 => Ok(Owner::Arm2),
+        DAG_OWNER_OBSTACLE => Ok(Owner::Obstacle),
+        o => Err(Failure::new(
+            DagStatus::DAG_INVALID_ARGUMENT,
+            format!(
+                "{arg} is {o}; use DAG_OWNER_ARM1 ({DAG_OWNER_ARM1}), DAG_OWNER_ARM2 \
+                 ({DAG_OWNER_ARM2}) or DAG_OWNER_OBSTACLE ({DAG_OWNER_OBSTACLE})"
+            ),
+        )),
+    }
+}
+
+pub(super) fn owner_to_c(owner: Owner) -> DagOwner {
+    match owner {
+        Owner::Arm1 => DAG_OWNER_ARM1,
+        Owner::Arm2 => DAG_OWNER_ARM2,
+        Owner::Obstacle => DAG_OWNER_OBSTACLE,
+    }
+}
+
+/// Refuses `index` unless it is below `count`, naming what it indexes.
+pub(super) fn index_in(arg: &str, index: usize, count: usize, what: &str) -> Result<(), Failure> {
+    if index < count {
+        return Ok(());
+    }
+    Err(Failure::new(
+        DagStatus::DAG_INVALID_ARGUMENT,
+        format!("{arg} is {index}, but there are {count} {what} (indices from 0)"),
+    ))
+}
+
+/// The checks of a string copy-out that come before anything is known about the string.
+pub(super) fn text_out_pointers(buf: *mut c_char, cap: usize) -> Result<(), Failure> {
+    if buf.is_null() && cap != 0 {
+        return Err(Failure::new(
+            DagStatus::DAG_NULL_POINTER,
+            format!(
+                "buf is a null pointer but cap is {cap}; pass a buffer, or NULL and 0 to ask \
+                 for the length"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Copies `text` and a NUL into `buf` (room for `cap` bytes) and its byte length into `*len`;
+/// with `buf` NULL and `cap` 0 only the length. Writes nothing when `buf` is too small.
+///
+/// # Safety
+/// `buf` is NULL or writable for `cap` bytes; `len` is NULL or writable for one `size_t`.
+pub(super) unsafe fn text_out(
+    text: &str,
+    buf: *mut c_char,
+    cap: usize,
+    len: *mut usize,
+) -> Result<(), Failure> {
+    text_out_pointers(buf, cap)?;
+    let n = text.len();
+    if !buf.is_null() {
+        if cap <= n {
+            return Err(Failure::new(
+                DagStatus::DAG_WRONG_LENGTH,
+                format!(
+                    "cap is {cap}, but the text needs {} bytes ({n} and the terminating NUL); \
+                     pass NULL and 0 to ask for the length",
+                    n + 1
+                ),
+            ));
+        }
+        // SAFETY: `n + 1 <= cap` bytes are writable by contract; `text` does not overlap a
+        // caller buffer (the library owns it).
+        unsafe {
+            std::ptr::copy_nonoverlapping(text.as_ptr(), buf.cast::<u8>(), n);
+            buf.add(n).write(0);
+        }
+    }
+    if !len.is_null() {
+        // SAFETY: non-NULL and writable by contract.
+        unsafe { len.write_unaligned(n) };
+    }
+    Ok(())
+}
+
+/// A C path string as a file-system path: its bytes on Unix, UTF-8 elsewhere.
+///
+/// # Safety
+/// `path` is non-NULL and points to a NUL-terminated string.
+pub(super) unsafe fn path_from_c(path: *const c_char) -> Result<PathBuf, Failure> {
+    // SAFETY: non-NULL and NUL-terminated by contract.
+    let c = unsafe { CStr::from_ptr(path) };
+    if c.to_bytes().is_empty() {
+        return Err(Failure::new(
+            DagStatus::DAG_INVALID_ARGUMENT,
+            "path is an empty string; pass the cell file's path".into(),
+        ));
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::ffi::OsStrExt;
+        Ok(PathBuf::from(std::ffi::OsStr::from_bytes(c.to_bytes())))
+    }
+    #[cfg(not(unix))]
+    {
+        c.to_str().map(PathBuf::from).map_err(|_| {
+            Failure::new(
+                DagStatus::DAG_INVALID_ARGUMENT,
+                "path is not valid UTF-8".into(),
+            )
+        })
+    }
 }
 
 /// Checks that `len` doubles can be a vertex array (non-zero, a multiple of 3).
