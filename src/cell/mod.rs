@@ -6,6 +6,13 @@
 //! guard's model. The readers face files from anywhere, so every one of them bounds what it
 //! allocates by the size of its input and reports problems as a [`CellError`], never a panic.
 
+pub mod arm;
+pub mod file;
+pub mod stl;
+pub mod urdf;
+
+pub use file::{load, load_str, load_str_with};
+
 use crate::geometry::shape::Shape;
 use crate::guard::DistanceMode;
 use crate::robot::chain::{Chain, Pose};

@@ -219,6 +219,33 @@ impl SupportMap for HullView<'_> {
     }
 }
 
+/// Indices (ascending) of the points of `points` that are vertices of their convex hull, or
+/// `None` where [`HullTopology::new`] refuses (fewer than 4 points, a flat or degenerate set, a
+/// hull that fails its consistency checks). Reduces a mesh to the points its support map needs.
+///
+/// Points closer than the hull's tolerance (1e-10 of the largest coordinate) to a face are
+/// dropped, so the hull of the result may be smaller than the input's by that much.
+pub fn hull_vertex_indices(points: &[Vec3]) -> Option<Vec<usize>> {
+    let faces = incremental_hull(points)?;
+    let mut used = vec![false; points.len()];
+    let mut edges: Vec<(u32, u32)> = Vec::with_capacity(faces.len() * 3);
+    for f in &faces {
+        for e in 0..3 {
+            let (a, b) = (f[e], f[(e + 1) % 3]);
+            used[a as usize] = true;
+            edges.push((a.min(b), a.max(b)));
+        }
+    }
+    edges.sort_unstable();
+    edges.dedup();
+    let indices: Vec<usize> = (0..points.len()).filter(|&i| used[i]).collect();
+    // The same closed-surface check as the topology's: E = 3F/2 and V − E + F = 2.
+    if faces.len() * 3 != edges.len() * 2 || indices.len() + faces.len() != edges.len() + 2 {
+        return None;
+    }
+    Some(indices)
+}
+
 /// Triangular faces (outward, counter-clockwise) of the convex hull of `p`, by incremental
 /// insertion; `None` for degenerate input or an inconsistent result.
 fn incremental_hull(p: &[Vec3]) -> Option<Vec<[u32; 3]>> {
@@ -358,6 +385,22 @@ mod tests {
             let (b, _) = pts[..].support(&d);
             assert!((h.dot(&d) - b.dot(&d)).abs() <= 1e-15, "{d:?}");
         }
+    }
+
+    #[test]
+    fn hull_vertex_indices_of_a_cube_with_interior_points() {
+        let mut pts = Vec::new();
+        for k in 0..8 {
+            let c = |b: usize| if k & b != 0 { 1.0 } else { -1.0 };
+            pts.push(Vec3::new(c(1), c(2), c(4)));
+            // Interior, face-centre and edge-midpoint points are never hull vertices.
+            pts.push(Vec3::new(0.5 * c(1), 0.1 * c(2), 0.0));
+            pts.push(Vec3::new(c(1), 0.0, 0.0));
+            pts.push(Vec3::new(c(1), c(2), 0.0));
+        }
+        let idx = hull_vertex_indices(&pts).expect("hull");
+        assert_eq!(idx, (0..8).map(|k| 4 * k).collect::<Vec<_>>());
+        assert!(hull_vertex_indices(&pts[..3]).is_none());
     }
 
     #[test]
