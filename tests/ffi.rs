@@ -1607,6 +1607,22 @@ fn a_missing_or_broken_cell_file_is_refused_with_the_loaders_message() {
         assert_eq!(m, format!("dag_guard_new_from_cell: {rust}"));
         assert!(m.contains(&path.display().to_string()), "{m}");
     }
+    // The loader's position: the file and line, and the key where it has one.
+    assert!(last_error().contains("broken.toml:2: "), "{}", last_error());
+    let c = std::ffi::CString::new(format!(
+        "{}/tests/data/cells/missing_urdf.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let mut g = ptr::null_mut();
+    // SAFETY: a NUL-terminated path and a writable out-pointer.
+    let s = unsafe { dag_guard_new_from_cell(c.as_ptr(), &mut g) };
+    assert_eq!((s, g.is_null()), (DagStatus::DAG_INVALID_ARGUMENT, true));
+    let m = last_error();
+    assert!(
+        m.contains("missing_urdf.toml:4: arm[1].urdf: ") && m.contains("no_such_robot.urdf"),
+        "{m}"
+    );
     let mut g = ptr::NonNull::<DagGuard>::dangling().as_ptr();
     // SAFETY: NULL where the test says so, else valid pointers.
     unsafe {
@@ -1622,5 +1638,109 @@ fn a_missing_or_broken_cell_file_is_refused_with_the_loaders_message() {
         assert_eq!(s, DagStatus::DAG_INVALID_ARGUMENT);
         assert!(g.is_null());
         assert!(last_error().contains("path is an empty string"));
+    }
+}
+
+fn shipped(cell: &str) -> (std::path::PathBuf, std::ffi::CString) {
+    let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(cell);
+    let c = std::ffi::CString::new(path.to_str().unwrap()).unwrap();
+    (path, c)
+}
+
+#[test]
+fn shipped_cells_step_as_the_rust_api_does() {
+    let mut rng = Rng(11);
+    for (cell, dof) in [("cells/ur5_pair.toml", 6), ("cells/panda_pair.toml", 7)] {
+        let (path, c) = shipped(cell);
+        let mut g = ptr::null_mut();
+        // SAFETY: a NUL-terminated path and a writable out-pointer.
+        let s = unsafe { dag_guard_new_from_cell(c.as_ptr(), &mut g) };
+        assert_eq!(s, DagStatus::DAG_OK, "{}", last_error());
+        let model = Model::from_cell_file(&path).unwrap();
+        let (mut n1, mut n2) = (0, 0);
+        // SAFETY: a live handle, writable size_t's.
+        assert_eq!(
+            unsafe { dag_guard_dof(g, &mut n1, &mut n2) },
+            DagStatus::DAG_OK
+        );
+        assert_eq!((n1, n2), (dof, dof));
+        // The cell's [guard] table reaches the handle: ur5_pair sets d0 = 0.30, so z is
+        // 1/d − 1/0.3 (checked below through the Rust model built from the same file).
+        let mut data = Data::new(&model);
+        let mut six = Data::new(&model);
+        let mut pushed = 0;
+        for k in 0..60 {
+            let q: Vec<f64> = (0..2 * dof).map(|_| rng.range(-1.5, 1.5)).collect();
+            let dq: Vec<f64> = (0..2 * dof).map(|_| rng.range(-0.5, 0.5)).collect();
+            let (q1, q2) = q.split_at(dof);
+            let (dq1, dq2) = dq.split_at(dof);
+            let (mut w1, mut w2) = (vec![0.0; dof], vec![0.0; dof]);
+            let want = guard::step_into(&model, &mut data, DT, q1, dq1, q2, dq2, &mut w1, &mut w2)
+                .unwrap();
+            let (s, got, t1, t2) = step_n(g, DT, [q1, dq1, q2, dq2]);
+            assert_eq!(s, DagStatus::DAG_OK, "{}", last_error());
+            assert_cell_output(&got, &want, &format!("{cell} k = {k}"));
+            assert_eq!((&t1[..dof], &t2[..dof]), (&w1[..], &w2[..]));
+            pushed += usize::from(got.force > 0.0);
+            if want.distance > 0.0 {
+                let d0 = model.config().d0;
+                assert_eq!(got.z, 1.0 / want.distance.max(1e-6) - 1.0 / d0);
+            }
+            if dof == 6 {
+                // A 6-joint cell also takes the 6-joint call (on its own handle state).
+                let h = DagGuard::into_raw(model.clone());
+                let w = guard::step(&model, &mut six, DT, q1, dq1, q2, dq2).unwrap();
+                let mut o = DagOutput::default();
+                // SAFETY: a live handle, arrays of 6 doubles.
+                let s = unsafe {
+                    dag_guard_step(
+                        h,
+                        DT,
+                        q1.as_ptr(),
+                        dq1.as_ptr(),
+                        q2.as_ptr(),
+                        dq2.as_ptr(),
+                        &mut o,
+                    )
+                };
+                six.reset();
+                assert_eq!(s, DagStatus::DAG_OK, "{}", last_error());
+                assert_eq!(
+                    (o.dtau1, o.dtau2, o.distance),
+                    (w.dtau1, w.dtau2, w.distance)
+                );
+                // SAFETY: the live handle, freed once.
+                unsafe { dag_guard_free(h) };
+            }
+        }
+        assert!(pushed >= 5, "{cell}: the guard acted in only {pushed} of 60 samples");
+        assert_eq!(model.config().d0, if dof == 6 { 0.30 } else { 0.40 });
+        // Every body name of the handle is the URDF's.
+        for (code, owner) in [
+            (DAG_OWNER_ARM1, guard::Owner::Arm1),
+            (DAG_OWNER_OBSTACLE, guard::Owner::Obstacle),
+        ] {
+            for i in 0..model.body_count(owner) {
+                // SAFETY: a live handle; `text` passes valid buffers.
+                let name = text(|b, c, l| unsafe { dag_guard_body_name(g, code, i, b, c, l) });
+                assert_eq!(name.as_deref(), Ok(model.body_name(owner, i)));
+            }
+        }
+        // SAFETY: the live handle, freed once.
+        unsafe { dag_guard_free(g) };
+    }
+    let (_, c) = shipped("cells/ur5_pair.toml");
+    let mut g = ptr::null_mut();
+    // SAFETY: as above.
+    unsafe {
+        assert_eq!(
+            dag_guard_new_from_cell(c.as_ptr(), &mut g),
+            DagStatus::DAG_OK
+        );
+        let name = text(|b, c, l| dag_guard_body_name(g, DAG_OWNER_OBSTACLE, 0, b, c, l));
+        assert_eq!(name.as_deref(), Ok("table"));
+        let name = text(|b, c, l| dag_guard_body_name(g, DAG_OWNER_ARM2, 0, b, c, l));
+        assert_eq!(name.as_deref(), Ok("shoulder_link"));
+        dag_guard_free(g);
     }
 }
