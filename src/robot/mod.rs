@@ -2,6 +2,7 @@
 //! and its rigid-body dynamics.
 
 pub mod chain;
+pub mod chain_dynamics;
 pub mod dynamics;
 pub mod links;
 pub mod puma560;
