@@ -11,7 +11,7 @@ use dual_arm_guard::robot::chain::{
 };
 use dual_arm_guard::robot::chain_dynamics::{
     effective_mass_scratch_len, forward_dynamics, inverse_dynamics, inverse_effective_mass,
-    mass_matrix, DynamicsError, DynamicsWorkspace,
+    mass_matrix, DynamicsError, DynamicsWorkspace, MassFactor,
 };
 use dual_arm_guard::robot::dynamics::{self, DynOptions, COM, GEAR, INERTIA, JM, MASS};
 use dual_arm_guard::robot::puma560::{self, BasePose, DH, DOF};
@@ -539,12 +539,34 @@ fn inverse_effective_mass_matches_a_dense_inverse() {
         let mut scratch = vec![0.0; effective_mass_scratch_len(&chain)];
         let got = inverse_effective_mass(&chain, &frames, &w, &mut scratch).unwrap();
         let m = mass_at(&chain, &base, &q);
-        let wv = DVector::from_vec(w);
-        let want = wv.dot(&(m.try_inverse().unwrap() * &wv));
+        let inverse = m.try_inverse().unwrap();
+        let wv = DVector::from_vec(w.clone());
+        let want = wv.dot(&(&inverse * &wv));
         assert!(
             (got - want).abs() <= 1e-9 * want.abs(),
             "trial {trial}: {got} vs {want}"
         );
+
+        // One factor, several queries: the same answers, and M⁻¹ b.
+        let mut factor = MassFactor::new(&chain);
+        assert_eq!(factor.factor(&chain, &frames), Ok(true));
+        assert!(factor.is_positive_definite());
+        assert_eq!(factor.inverse_effective_mass(&w), Ok(got));
+        for _ in 0..4 {
+            let w = random_vec(&mut rng, n, 1.0);
+            let wv = DVector::from_vec(w.clone());
+            let want = wv.dot(&(&inverse * &wv));
+            let got = factor.inverse_effective_mass(&w).unwrap();
+            assert!((got - want).abs() <= 1e-9 * want.abs(), "trial {trial}");
+            let mut b = w.clone();
+            factor.solve(&mut b).unwrap();
+            assert_close(
+                &format!("trial {trial}: M⁻¹ b"),
+                &b,
+                (&inverse * &wv).as_slice(),
+                1e-9,
+            );
+        }
     }
 }
 
@@ -583,6 +605,14 @@ fn a_joint_that_moves_no_mass_makes_the_point_infinitely_mobile() {
         let frames = frames_at(&chain, &base, &q);
         let got = inverse_effective_mass(&chain, &frames, &w, &mut scratch).unwrap();
         assert_eq!(got, f64::INFINITY, "trial {trial}");
+        let mut factor = MassFactor::new(&chain);
+        assert_eq!(factor.factor(&chain, &frames), Ok(false));
+        assert_eq!(factor.inverse_effective_mass(&w), Ok(f64::INFINITY));
+        let mut b = w.clone();
+        assert_eq!(
+            factor.solve(&mut b),
+            Err(DynamicsError::NotPositiveDefinite)
+        );
         let mut ws = DynamicsWorkspace::new(&chain);
         let mut ddq = vec![0.0; n];
         let tau = vec![0.0; n];
@@ -660,6 +690,23 @@ fn bad_input_is_reported_not_panicked_on() {
         inverse_dynamics(&chain, &base, &q, &q, &q, &GRAVITY, &mut tau, &mut other_ws),
         Err(DynamicsError::Length { .. })
     ));
+    let mut other_factor = MassFactor::new(&other);
+    assert!(matches!(
+        other_factor.factor(&chain, &frames),
+        Err(DynamicsError::Length { .. })
+    ));
+    let mut factor = MassFactor::new(&chain);
+    // Not factored yet: nothing is known, so the conservative answer.
+    assert_eq!(factor.inverse_effective_mass(&q), Ok(f64::INFINITY));
+    assert_eq!(factor.factor(&chain, &frames), Ok(true));
+    assert!(matches!(
+        factor.inverse_effective_mass(&q[1..]),
+        Err(DynamicsError::Length { what: "w", .. })
+    ));
+    assert!(matches!(
+        factor.solve(&mut tau[1..]),
+        Err(DynamicsError::Length { what: "b", .. })
+    ));
     let other_frames = ChainFrames::new(&other);
     assert!(matches!(
         mass_matrix(&chain, &other_frames, &mut m),
@@ -724,6 +771,8 @@ fn dynamics_never_allocate() {
                 ]
             })
             .collect();
+        let mut factor = MassFactor::new(chain);
+        let mut b = vec![0.0; n];
         let mut tau = vec![0.0; n];
         let mut ddq = vec![0.0; n];
         let mut sink = 0.0;
@@ -733,6 +782,17 @@ fn dynamics_never_allocate() {
             chain.forward_kinematics(&base, q, &mut frames);
             let _ = mass_matrix(chain, &frames, &mut m);
             if let Ok(v) = inverse_effective_mass(chain, &frames, w, &mut scratch) {
+                sink += v;
+            }
+            let _ = factor.factor(chain, &frames);
+            for _ in 0..3 {
+                if let Ok(v) = factor.inverse_effective_mass(w) {
+                    sink += v;
+                }
+            }
+            b.copy_from_slice(w);
+            let _ = factor.solve(&mut b);
+            if let Ok(v) = ws.mass_factor().inverse_effective_mass(w) {
                 sink += v;
             }
             let _ = inverse_dynamics(chain, &base, q, dq, acc, &GRAVITY, &mut tau, &mut ws);

@@ -278,6 +278,8 @@ pub fn effective_mass_scratch_len(chain: &Chain) -> usize {
 /// `f64::INFINITY`: the point is treated as infinitely mobile, which is the conservative side
 /// for the limiter (its bound then switches off for this arm instead of trusting a made-up
 /// mass). A chain without joints gives 0: nothing can move the point.
+///
+/// For several `w` at one configuration, [`MassFactor`] factors `M` once.
 pub fn inverse_effective_mass(
     chain: &Chain,
     frames: &ChainFrames,
@@ -310,6 +312,82 @@ pub fn inverse_effective_mass(
     Ok(y.iter().map(|v| v * v).sum())
 }
 
+/// A Cholesky factor of `M(q)` kept for several queries at one configuration: the guard asks
+/// `wᵀ M⁻¹ w` for each pair in contact, and factoring once per sample costs one [`mass_matrix`]
+/// instead of one per query. Built once per chain by [`MassFactor::new`]; nothing allocates
+/// after that.
+#[derive(Debug, Clone)]
+pub struct MassFactor {
+    /// Row-major `n × n`: `L` on and below the diagonal, `M` strictly above it.
+    l: Vec<f64>,
+    /// Solve scratch.
+    y: Vec<f64>,
+    n: usize,
+    links: usize,
+    positive_definite: bool,
+}
+
+impl MassFactor {
+    /// Storage for `chain`'s factor; until [`MassFactor::factor`] succeeds it reports `M` as
+    /// not positive definite.
+    pub fn new(chain: &Chain) -> Self {
+        let n = chain.dof();
+        Self {
+            l: vec![0.0; n * n],
+            y: vec![0.0; n],
+            n,
+            links: chain.links.len(),
+            positive_definite: false,
+        }
+    }
+
+    /// Builds and factors `M(q)` at `frames`. Returns whether `M` is positive definite (see
+    /// [`inverse_effective_mass`] for when it is not).
+    pub fn factor(&mut self, chain: &Chain, frames: &ChainFrames) -> Result<bool, DynamicsError> {
+        check_chain(chain)?;
+        check_frames(chain, frames)?;
+        check_len("mass factor (joints)", chain.dof(), self.n)?;
+        check_len("mass factor (links)", chain.links.len(), self.links)?;
+        self.factor_unchecked(chain, frames);
+        Ok(self.positive_definite)
+    }
+
+    fn factor_unchecked(&mut self, chain: &Chain, frames: &ChainFrames) {
+        fill_mass_matrix(chain, frames, self.n, &mut self.l);
+        // No joints: M is the empty matrix, trivially positive definite.
+        self.positive_definite = self.n == 0 || cholesky_in_place(&mut self.l, self.n);
+    }
+
+    /// Whether the last [`MassFactor::factor`] found `M` positive definite.
+    pub fn is_positive_definite(&self) -> bool {
+        self.positive_definite
+    }
+
+    /// `wᵀ M⁻¹ w` at the factored configuration; `f64::INFINITY` if `M` is not positive
+    /// definite, as [`inverse_effective_mass`].
+    pub fn inverse_effective_mass(&mut self, w: &[f64]) -> Result<f64, DynamicsError> {
+        check_len("w", self.n, w.len())?;
+        check_finite("w", w)?;
+        if !self.positive_definite {
+            return Ok(f64::INFINITY);
+        }
+        self.y.copy_from_slice(w);
+        forward_substitute(&self.l, self.n, &mut self.y);
+        Ok(self.y.iter().map(|v| v * v).sum())
+    }
+
+    /// `b ← M⁻¹ b` at the factored configuration, or [`DynamicsError::NotPositiveDefinite`].
+    pub fn solve(&self, b: &mut [f64]) -> Result<(), DynamicsError> {
+        check_len("b", self.n, b.len())?;
+        if !self.positive_definite {
+            return Err(DynamicsError::NotPositiveDefinite);
+        }
+        forward_substitute(&self.l, self.n, b);
+        back_substitute(&self.l, self.n, b);
+        Ok(())
+    }
+}
+
 /// Per-link quantities of the Newton–Euler recursion, all in the world frame.
 #[derive(Debug, Clone)]
 struct LinkState {
@@ -331,7 +409,7 @@ struct LinkState {
 pub struct DynamicsWorkspace {
     frames: ChainFrames,
     links: LinkState,
-    mass: Vec<f64>,
+    factor: MassFactor,
     rhs: Vec<f64>,
     dof: usize,
 }
@@ -350,7 +428,7 @@ impl DynamicsWorkspace {
                 force: vec![Vec3::zeros(); l],
                 moment: vec![Vec3::zeros(); l],
             },
-            mass: vec![0.0; n * n],
+            factor: MassFactor::new(chain),
             rhs: vec![0.0; n],
             dof: n,
         }
@@ -362,10 +440,10 @@ impl DynamicsWorkspace {
         &self.frames
     }
 
-    /// The Cholesky factor `L` of `M(q)` from the last successful [`forward_dynamics`] call:
-    /// row-major `n × n`, `L` on and below the diagonal, `M` strictly above it.
-    pub fn mass_factor(&self) -> &[f64] {
-        &self.mass
+    /// The factor of `M(q)` at the last [`forward_dynamics`] call's `q`, e.g. for effective
+    /// masses at the state just integrated.
+    pub fn mass_factor(&mut self) -> &mut MassFactor {
+        &mut self.factor
     }
 
     fn check(&self, chain: &Chain) -> Result<(), DynamicsError> {
@@ -533,12 +611,8 @@ pub fn forward_dynamics(
     for (b, t) in ws.rhs.iter_mut().zip(tau) {
         *b = t - *b;
     }
-    fill_mass_matrix(chain, &ws.frames, n, &mut ws.mass);
-    if n > 0 && !cholesky_in_place(&mut ws.mass, n) {
-        return Err(DynamicsError::NotPositiveDefinite);
-    }
-    forward_substitute(&ws.mass, n, &mut ws.rhs);
-    back_substitute(&ws.mass, n, &mut ws.rhs);
+    ws.factor.factor_unchecked(chain, &ws.frames);
+    ws.factor.solve(&mut ws.rhs)?;
     if !ws.rhs.iter().all(|v| v.is_finite()) {
         return Err(DynamicsError::NotPositiveDefinite);
     }
