@@ -170,17 +170,23 @@ fn random_motion(rng: &mut Rng, input: usize, mimic: bool) -> Motion {
     }
 }
 
-/// A random tree of 6 to 8 links: link 0 the root (fixed, with an inertial that can move
-/// nothing), links 1..=n each driven by their own input, the rest fixed or mimicking a random
+/// A random tree of 6 to 8 links: link 0 the root (with an inertial; fixed, or sometimes a
+/// mimic), links 1..=n each driven by their own input, the rest fixed or mimicking a random
 /// input. Every moving link has mass, so `M` is positive definite; some fixed links have none.
 fn random_chain(rng: &mut Rng) -> Chain {
     let count = 6 + (rng.next_u64() % 3) as usize;
     let dof = 3 + (rng.next_u64() % 2) as usize;
+    // The root may move too (a mimic of some input): forward kinematics allows it, and it is
+    // the one link whose motion is relative to the base itself.
+    let root_motion = (rng.unit() < 0.4).then(|| {
+        let input = (rng.next_u64() % dof as u64) as usize;
+        random_motion(rng, input, true)
+    });
     let mut links = vec![link(
         "root".into(),
         None,
         random_pose(rng, 0.3),
-        None,
+        root_motion,
         Some(random_inertial(rng)),
     )];
     let mut mimics = 0;
