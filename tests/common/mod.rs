@@ -168,3 +168,27 @@ pub fn load_pairs() -> Vec<Pair> {
         })
         .collect()
 }
+
+/// The cells shipped in `cells/`, by name.
+pub const CELLS: [&str; 3] = ["ur5_pair", "panda_pair", "baxter"];
+
+/// The shipped cell `name` (e.g. "panda_pair"), loaded with its own guard settings.
+pub fn cell_model(name: &str) -> dual_arm_guard::guard::Model {
+    let path = format!("{}/cells/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    dual_arm_guard::guard::Model::from_cell_file(&path)
+        .unwrap_or_else(|e| panic!("shipped cell {name}: {e}"))
+}
+
+/// Joint values of `model`'s arm `arm`, uniform within its limits (±π for a joint without).
+pub fn cell_config(model: &dual_arm_guard::guard::Model, arm: usize, rng: &mut Rng) -> Vec<f64> {
+    let chain = model.arm(arm).chain().expect("a cell's arm");
+    chain
+        .q_min
+        .iter()
+        .zip(&chain.q_max)
+        .map(|(&lo, &hi)| {
+            let (lo, hi) = (lo.max(-std::f64::consts::PI), hi.min(std::f64::consts::PI));
+            rng.range(lo, hi)
+        })
+        .collect()
+}
