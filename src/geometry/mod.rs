@@ -1,6 +1,7 @@
 //! Geometry: closest points between segments, GJK distance between convex polytopes, and the
 //! coarse primitives (elliptic cylinders, spheres) whose support values bound link distances.
 
+pub mod fit;
 pub mod gjk;
 pub mod hull;
 pub mod primitives;

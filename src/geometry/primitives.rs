@@ -97,6 +97,49 @@ impl Coarse {
         }
     }
 
+    /// Whether `p` lies in this model grown by `tol ≥ 0` (used to verify fitted models).
+    ///
+    /// Assumes the struct's invariants: `e1`, `e2` unit, orthogonal to each other and to the
+    /// segment (a zero-length segment is a flat disc with normal `e1 × e2`). A point is accepted
+    /// when its coordinate along the axis is within `tol` of the segment and its cross-section
+    /// coordinates are inside the ellipse with semi-axes `l + tol`, `s + tol`; that ellipse lies
+    /// inside the disc's `tol`-neighbourhood (its support `|(l+t)n₁, (s+t)n₂|` is at most
+    /// `|(l n₁, s n₂)| + t` by the triangle inequality), so an accepted point is within `√2·tol`
+    /// of the model and `tol = 0` is the exact membership test. NaN is never inside.
+    pub fn contains(&self, p: &Vec3, tol: f64) -> bool {
+        let tol = if tol > 0.0 { tol } else { 0.0 };
+        match self {
+            Coarse::Sphere(s) => scaled_norm(&(p - s.center)) <= s.radius + tol,
+            Coarse::Cylinder(c) => {
+                let d = c.p1 - c.p0;
+                let len = scaled_norm(&d);
+                let u = if len > 0.0 {
+                    d / len
+                } else {
+                    c.e1.cross(&c.e2)
+                };
+                let r = p - c.p0;
+                let a = r.dot(&u);
+                if !(a >= -tol && a <= len + tol) {
+                    return false;
+                }
+                let q = r - u * a.clamp(0.0, len);
+                let (x, y) = (q.dot(&c.e1), q.dot(&c.e2));
+                let (l, s) = (c.l + tol, c.s + tol);
+                if l > 0.0 && s > 0.0 {
+                    let (xl, ys) = (x / l, y / s);
+                    xl * xl + ys * ys <= 1.0
+                } else if l > 0.0 {
+                    y == 0.0 && x.abs() <= l
+                } else if s > 0.0 {
+                    x == 0.0 && y.abs() <= s
+                } else {
+                    x == 0.0 && y == 0.0
+                }
+            }
+        }
+    }
+
     /// This model moved by the rigid transform `x ↦ R x + o`.
     #[inline]
     pub fn transformed(&self, r: &crate::Mat3, o: &Vec3) -> Coarse {
@@ -114,6 +157,18 @@ impl Coarse {
                 radius: s.radius,
             }),
         }
+    }
+}
+
+/// `|v|` without overflow or underflow of the squares (coordinates up to `f64::MAX`).
+#[inline]
+fn scaled_norm(v: &Vec3) -> f64 {
+    let m = v.amax();
+    if m > 0.0 && m.is_finite() {
+        (v / m).norm() * m
+    } else {
+        // 0, or non-finite (then the norm is ∞ or NaN either way).
+        v.norm()
     }
 }
 
