@@ -42,8 +42,16 @@ fn body_points(b: &Body) -> Vec<Vec3> {
     match &b.primitive {
         None => b.vertices.clone(),
         Some((shape, pose)) => {
-            let n = if matches!(shape, Shape::Sphere { .. }) { 96 } else { 720 };
-            shape.sample_points(n).iter().map(|p| pose.apply(p)).collect()
+            let n = if matches!(shape, Shape::Sphere { .. }) {
+                96
+            } else {
+                720
+            };
+            shape
+                .sample_points(n)
+                .iter()
+                .map(|p| pose.apply(p))
+                .collect()
         }
     }
 }
@@ -112,6 +120,9 @@ fn hierarchical_equals_all_pairs_on_every_cell() {
             "{name}: {} pairs, {calls:.2} GJK calls per query, {contacts} contacts in 10⁴",
             m.pair_count()
         );
-        assert!(calls < m.pair_count() as f64, "{name}: the coarse stage pruned nothing");
+        assert!(
+            calls < m.pair_count() as f64,
+            "{name}: the coarse stage pruned nothing"
+        );
     }
 }

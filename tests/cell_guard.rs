@@ -6,7 +6,7 @@
 mod common;
 
 use common::Rng;
-use dual_arm_guard::cell::{ArmSpec, BodySpec, BodyRef, CellSpec, GuardOverrides, ObstacleSpec};
+use dual_arm_guard::cell::{ArmSpec, BodyRef, BodySpec, CellSpec, GuardOverrides, ObstacleSpec};
 use dual_arm_guard::geometry::shape::Shape;
 use dual_arm_guard::guard::{self, Data, DistanceMode, GuardConfig, Model, Owner};
 use dual_arm_guard::robot::chain::{Chain, ChainLink, JointKind, Motion, Pose};
@@ -150,8 +150,8 @@ fn the_chain_path_gives_the_dh_path_torques() {
         let (dq1, dq2) = (rng.joints(1.0), rng.joints(1.0));
         let x = guard::step(&dh, &mut a, 1e-3, &q1, &dq1, &q2, &dq2).unwrap();
         let (mut t1, mut t2) = ([0.0; DOF], [0.0; DOF]);
-        let y = guard::step_into(&chain, &mut b, 1e-3, &q1, &dq1, &q2, &dq2, &mut t1, &mut t2)
-            .unwrap();
+        let y =
+            guard::step_into(&chain, &mut b, 1e-3, &q1, &dq1, &q2, &dq2, &mut t1, &mut t2).unwrap();
         let scale = 1.0 + x.repulsion.force;
         assert!((x.distance - y.distance).abs() < 1e-12);
         assert_eq!(x.collision, y.collision);
@@ -174,10 +174,19 @@ fn the_chain_path_gives_the_dh_path_torques() {
             (x.distance_rate - y.distance_rate).abs() < 1e-9,
             "{x:?}\n{y:?}"
         );
-        assert!((x.repulsion.force - y.repulsion.force).abs() < 1e-6 * scale, "{x:?}\n{y:?}");
+        assert!(
+            (x.repulsion.force - y.repulsion.force).abs() < 1e-6 * scale,
+            "{x:?}\n{y:?}"
+        );
         for j in 0..DOF {
-            assert!((x.dtau1[j] - t1[j]).abs() < 1e-7 * scale, "{j}: {x:?}\n{t1:?}");
-            assert!((x.dtau2[j] - t2[j]).abs() < 1e-7 * scale, "{j}: {x:?}\n{t2:?}");
+            assert!(
+                (x.dtau1[j] - t1[j]).abs() < 1e-7 * scale,
+                "{j}: {x:?}\n{t1:?}"
+            );
+            assert!(
+                (x.dtau2[j] - t2[j]).abs() < 1e-7 * scale,
+                "{j}: {x:?}\n{t2:?}"
+            );
             assert_eq!((y.dtau1[j], y.dtau2[j]), (t1[j], t2[j]));
         }
         assert_eq!(x.limit_mask1, y.limit_mask1);
@@ -185,7 +194,10 @@ fn the_chain_path_gives_the_dh_path_torques() {
         acting += usize::from(x.repulsion.force > 0.0);
     }
     assert!(acting > 500, "only {acting} samples exercised the force");
-    assert!(degenerate < 150, "{degenerate} samples with non-unique closest points");
+    assert!(
+        degenerate < 150,
+        "{degenerate} samples with non-unique closest points"
+    );
 }
 
 #[test]
@@ -201,8 +213,10 @@ fn step_into_checks_every_length_and_writes_nothing_on_error() {
         ((&q[..], &q[..], &short[..], &q[..]), "q2"),
         ((&q[..], &q[..], &q[..], &short[..]), "dq2"),
     ] {
-        let e = guard::step_into(&m, &mut d, 1e-3, args.0, args.1, args.2, args.3, &mut t1, &mut t2)
-            .unwrap_err();
+        let e = guard::step_into(
+            &m, &mut d, 1e-3, args.0, args.1, args.2, args.3, &mut t1, &mut t2,
+        )
+        .unwrap_err();
         assert_eq!(
             e,
             guard::Error::WrongLength {
@@ -216,7 +230,13 @@ fn step_into_checks_every_length_and_writes_nothing_on_error() {
     assert!(matches!(e, guard::Error::WrongLength { arg: "dtau1", .. }));
     let nan = [f64::NAN; DOF];
     let e = guard::step_into(&m, &mut d, 1e-3, &q, &nan, &q, &q, &mut t1, &mut t2).unwrap_err();
-    assert_eq!(e, guard::Error::NonFinite { arg: "dq1", index: 0 });
+    assert_eq!(
+        e,
+        guard::Error::NonFinite {
+            arg: "dq1",
+            index: 0
+        }
+    );
     assert_eq!((t1, t2), ([7.0; DOF], [7.0; DOF]));
 }
 
@@ -260,7 +280,10 @@ fn obstacles_are_checked_against_both_arms_and_filtered_pairs_never_reported() {
     // Ignore every pair with the wall and arm 1's forearm (link3), and arm 1's upper arm
     // (link2) against arm 2's upper arm.
     spec.ignore_pairs = vec![
-        (BodyRef::Arm1("link3".into()), BodyRef::Obstacle("wall".into())),
+        (
+            BodyRef::Arm1("link3".into()),
+            BodyRef::Obstacle("wall".into()),
+        ),
         (BodyRef::Arm2("link2".into()), BodyRef::Arm1("link2".into())),
     ];
     let f = Model::from_cell_with(&spec, config, bases).unwrap();
@@ -270,7 +293,10 @@ fn obstacles_are_checked_against_both_arms_and_filtered_pairs_never_reported() {
         let (q1, q2) = (rng.config(), rng.config());
         for mode in [DistanceMode::Hierarchical, DistanceMode::AllPairs] {
             let s = guard::distance_only(&f, &mut d, &q1, &q2, mode).unwrap();
-            let names = (f.body_name(s.owner1, s.body1), f.body_name(s.owner2, s.body2));
+            let names = (
+                f.body_name(s.owner1, s.body1),
+                f.body_name(s.owner2, s.body2),
+            );
             assert_ne!(names, ("link3", "wall"));
             assert_ne!(names, ("link2", "link2"));
         }
