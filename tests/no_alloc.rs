@@ -148,3 +148,55 @@ fn fmu_sample_path_never_allocates() {
         "the sweep must enter contact"
     );
 }
+
+/// The step on a URDF cell (two 7-joint Pandas: mesh hulls, boxes, the effective-mass limiter
+/// on the chains' inertia), across contact, in both modes.
+#[test]
+fn cell_step_never_allocates() {
+    let base = common::cell_model("panda_pair");
+    for mode in [DistanceMode::Hierarchical, DistanceMode::AllPairs] {
+        let spec = dual_arm_guard::cell::load(std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/cells/panda_pair.toml"
+        )))
+        .unwrap();
+        let config = GuardConfig {
+            mode,
+            ..Model::cell_config(&spec)
+        };
+        let model =
+            Model::from_cell_with(&spec, config, [base.base_pose(0), base.base_pose(1)]).unwrap();
+        let mut data = Data::new(&model);
+        let mut rng = Rng(3);
+        let configs: Vec<_> = (0..1500)
+            .map(|_| {
+                (
+                    common::cell_config(&model, 0, &mut rng),
+                    common::cell_config(&model, 1, &mut rng),
+                )
+            })
+            .collect();
+        let dq = vec![0.3; model.dof(0)];
+        let (mut t1, mut t2) = (vec![0.0; model.dof(0)], vec![0.0; model.dof(1)]);
+        let (mut contacts, mut limited, mut acting) = (0, 0, 0);
+        let before = allocations();
+        ARMED.with(|a| a.set(true));
+        for (q1, q2) in &configs {
+            let out = guard::step_into(&model, &mut data, 1e-3, q1, &dq, q2, &dq, &mut t1, &mut t2)
+                .unwrap();
+            contacts += out.collision as u32;
+            acting += (out.repulsion.force > 0.0 && !out.collision) as u32;
+            limited += (out.repulsion.effective_mass.is_finite()) as u32;
+            let _ = guard::distance_only(&model, &mut data, q1, q2, mode).unwrap();
+            let _ = guard::step_into(&model, &mut data, -1.0, q1, &dq, q2, &dq, &mut t1, &mut t2)
+                .unwrap_err();
+        }
+        ARMED.with(|a| a.set(false));
+        let n = allocations() - before;
+        assert_eq!(n, 0, "{mode:?}: {n} allocations in the cell step");
+        assert!(
+            contacts > 0 && acting > 0 && limited > 0,
+            "{contacts} {acting} {limited}"
+        );
+    }
+}
