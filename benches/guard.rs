@@ -389,9 +389,98 @@ fn percentiles(_: &mut Criterion) {
     eprintln!("wrote {}", path.display());
 }
 
+/// The step on the shipped URDF cells (UR5 pair, Panda pair, Baxter), hierarchical and
+/// all-pairs, over 1000 random configurations within the joint limits; also writes
+/// `custom/cell_steps.json` (GJK calls per step, contacts, bodies and pairs) for the report.
+fn cells(c: &mut Criterion) {
+    let mut json = String::from("{\n");
+    let mut first = true;
+    for name in common::CELLS {
+        let base = common::cell_model(name);
+        let models: Vec<Model> = MODES
+            .iter()
+            .map(|&(mode, _)| {
+                let path = format!("{}/cells/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+                let spec = dual_arm_guard::cell::load(std::path::Path::new(&path)).unwrap();
+                let cfg = GuardConfig {
+                    mode,
+                    ..Model::cell_config(&spec)
+                };
+                Model::from_cell_with(&spec, cfg, [base.base_pose(0), base.base_pose(1)]).unwrap()
+            })
+            .collect();
+        let mut rng = common::Rng(0xCE11);
+        let configs: Vec<(Vec<f64>, Vec<f64>)> = (0..1000)
+            .map(|_| {
+                (
+                    common::cell_config(&base, 0, &mut rng),
+                    common::cell_config(&base, 1, &mut rng),
+                )
+            })
+            .collect();
+        let dq = [vec![0.2; base.dof(0)], vec![-0.1; base.dof(1)]];
+        let mut g = c.benchmark_group(format!("cell_step_{name}"));
+        for (m, (_, mode)) in models.iter().zip(MODES) {
+            let mut data = Data::new(m);
+            let (mut t1, mut t2) = (vec![0.0; m.dof(0)], vec![0.0; m.dof(1)]);
+            let (mut calls, mut contacts) = (0u64, 0u64);
+            for (q1, q2) in &configs {
+                let o =
+                    guard::step_into(m, &mut data, DT, q1, &dq[0], q2, &dq[1], &mut t1, &mut t2)
+                        .unwrap();
+                calls += u64::from(o.gjk_calls);
+                contacts += u64::from(o.collision);
+            }
+            if !first {
+                json.push_str(",\n");
+            }
+            first = false;
+            let bodies = |o| m.body_count(o);
+            let _ = write!(
+                json,
+                "  \"{name}/{mode}\": {{\"gjk_calls_per_step\": {:.3}, \"contact_fraction\": {:.4}, \
+                 \"dof\": [{}, {}], \"bodies\": [{}, {}, {}], \"pairs\": {}}}",
+                calls as f64 / configs.len() as f64,
+                contacts as f64 / configs.len() as f64,
+                m.dof(0),
+                m.dof(1),
+                bodies(guard::Owner::Arm1),
+                bodies(guard::Owner::Arm2),
+                bodies(guard::Owner::Obstacle),
+                m.pair_count()
+            );
+            let mut i = 0;
+            g.bench_function(mode, |b| {
+                b.iter(|| {
+                    let (q1, q2) = &configs[i % configs.len()];
+                    i += 1;
+                    black_box(
+                        guard::step_into(
+                            m,
+                            &mut data,
+                            DT,
+                            black_box(q1),
+                            &dq[0],
+                            q2,
+                            &dq[1],
+                            &mut t1,
+                            &mut t2,
+                        )
+                        .unwrap(),
+                    )
+                })
+            });
+        }
+        g.finish();
+    }
+    json.push_str("\n}\n");
+    let path = custom_output_dir().join("cell_steps.json");
+    std::fs::write(&path, json).expect("write cell step counts");
+}
+
 criterion_group! {
     name = benches;
     config = common::criterion();
-    targets = percentiles, table2, scaling
+    targets = percentiles, table2, scaling, cells
 }
 criterion_main!(benches);

@@ -546,6 +546,58 @@ fn report(
         );
     }
 
+    // URDF cells.
+    let _ = writeln!(w, "## The step on URDF cells\n");
+    let _ = writeln!(
+        w,
+        "`guard::step_into` on the shipped cells (`cells/`), 1000 random configurations within \
+         the joint limits (±π for continuous joints), joint velocities 0.2 and −0.1 rad/s. \
+         Bodies: mesh hulls (UR5, Panda), boxes, and cylinders with their exact support \
+         (Baxter); coarse models fitted to every body. Random configurations of these arms \
+         overlap often (the UR5s reach under their table): the contact column says how often. \
+         No targets yet (the performance issue sets them).\n"
+    );
+    let _ = writeln!(
+        w,
+        "| cell | joints | bodies (arm 1, arm 2, obstacles) | pairs | hierarchical | GJK calls/step | \
+         all-pairs | GJK calls/step | all-pairs / hierarchical | contacts |\n\
+         |---|---|---|---:|---:|---:|---:|---:|---:|---:|"
+    );
+    for cell in ["ur5_pair", "panda_pair", "baxter"] {
+        let c = |mode: &str, f: &str| r.custom("cell_steps.json", &format!("{cell}/{mode}"), f);
+        let (h, a) = (
+            r.median(&format!("cell_step_{cell}/hierarchical")),
+            r.median(&format!("cell_step_{cell}/all_pairs")),
+        );
+        let text =
+            std::fs::read_to_string(r.home.join("custom/cell_steps.json")).unwrap_or_default();
+        let list = |field: &str| -> String {
+            text.find(&format!("\"{cell}/hierarchical\":"))
+                .and_then(|at| {
+                    let from = at + text[at..].find(&format!("\"{field}\": ["))? + field.len() + 5;
+                    let to = from + text[from..].find(']')?;
+                    Some(text[from..to].to_string())
+                })
+                .unwrap_or_else(|| "—".into())
+        };
+        let f = |x: Option<f64>| x.map_or("—".into(), |x| format!("{x:.2}"));
+        let _ = writeln!(
+            w,
+            "| {cell} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            list("dof"),
+            list("bodies"),
+            c("hierarchical", "pairs").map_or("—".into(), |p| format!("{p:.0}")),
+            t(h),
+            f(c("hierarchical", "gjk_calls_per_step")),
+            t(a),
+            f(c("all_pairs", "gjk_calls_per_step")),
+            ratio(a, h),
+            c("hierarchical", "contact_fraction")
+                .map_or("—".into(), |x| format!("{:.0} %", x * 100.0))
+        );
+    }
+    let _ = writeln!(w);
+
     // Targets.
     let _ = writeln!(w, "## Targets\n");
     let _ = writeln!(w, "| target | now | status |\n|---|---:|---|");
