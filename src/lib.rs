@@ -1,7 +1,9 @@
 //! # dual-arm-guard
 //!
-//! A real-time mutual collision guard for two PUMA 560 arms, after Lee & Won, "Hierarchical
-//! Model-based Real-Time Collision-Free Trajectory Control for a Dual Arm Robot System".
+//! A real-time mutual collision guard for two robot arms, after Lee & Won, "Hierarchical
+//! Model-based Real-Time Collision-Free Trajectory Control for a Dual Arm Robot System": the
+//! paper's two PUMA 560s built in, and any two arms described by URDF in a cell file
+//! ([`cell`], [`guard::Model::from_cell_file`]).
 //!
 //! Each control sample the guard runs both arms' forward kinematics, bounds every link pair's
 //! distance from below with elliptic-cylinder / sphere models, runs GJK on the convex link
@@ -13,9 +15,10 @@
 //! (robots, geometry, gains); [`guard::Data`] is the per-instance workspace (frames, world-frame
 //! vertices, filter state). [`guard::step`] borrows both and never allocates.
 //!
-//! Layers: [`geometry`] (segments, GJK, coarse primitives), [`robot`] (PUMA 560 kinematics and
-//! dynamics), [`guard`] (the two-stage distance, impedance law and step). The C ABI and the FMI
-//! 2.0 co-simulation interface are thin layers over [`guard`].
+//! Layers: [`geometry`] (segments, GJK, collision shapes, coarse primitives and their fitting),
+//! [`robot`] (PUMA 560 kinematics and dynamics, general kinematic chains and their dynamics),
+//! [`cell`] (cell files, URDF and STL readers), [`guard`] (the two-stage distance, impedance law
+//! and step). The C ABI and the FMI 2.0 co-simulation interface are thin layers over [`guard`].
 
 pub mod cell;
 pub mod ffi;
