@@ -647,3 +647,47 @@ fn contains_matches_the_reference_membership() {
     // Exact agreement except for points within rounding of the boundary.
     assert!(agree + tested / 10_000 >= tested, "{agree} / {tested}");
 }
+
+/// A prism over a triangle: the least-area ellipse around a triangle is its Steiner
+/// circumellipse, centred on the centroid, of area `4π/(3√3)` times the triangle's; the
+/// bounding-rectangle centre alone was up to 5 % worse for these triangles.
+#[test]
+fn triangular_prism_gets_the_steiner_ellipse() {
+    let mut rng = Rng(22);
+    let mut worst = 0.0f64;
+    for case in 0..30 {
+        let tri = [
+            [0.0, 0.0],
+            [rng.range(0.1, 0.3), 0.0],
+            [rng.range(-0.05, 0.2), rng.range(0.08, 0.25)],
+        ];
+        let h = rng.range(0.5, 1.0);
+        let origin = random_pose(&mut rng, 1.0);
+        let local: Vec<Vec3> = [-h, h]
+            .iter()
+            .flat_map(|&z| tri.iter().map(move |p| Vec3::new(p[0], p[1], z)))
+            .collect();
+        let m = coarse_model(&Shape::Hull { vertices: local }, &origin);
+        let Coarse::Cylinder(c) = m else {
+            panic!("case {case}: {m:?}");
+        };
+        let tri_area = 0.5 * (tri[1][0] * tri[2][1] - tri[2][0] * tri[1][1]).abs();
+        let steiner = 4.0 * PI / (3.0 * 3f64.sqrt()) * tri_area;
+        let area = PI * c.l * c.s;
+        assert!(
+            area >= steiner * (1.0 - 1e-9),
+            "case {case}: below the optimum"
+        );
+        worst = worst.max(area / steiner);
+        assert!(
+            area <= steiner * 1.0001,
+            "case {case}: {area} vs Steiner {steiner}"
+        );
+        let axis = origin.rot.column(2).into_owned();
+        assert!(
+            (c.p1 - c.p0).normalize().cross(&axis).norm() < 1e-9,
+            "case {case}"
+        );
+    }
+    println!("triangle sections: fitted area / Steiner area at most {worst:.6}");
+}

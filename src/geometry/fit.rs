@@ -491,9 +491,11 @@ impl Ellipse2 {
     }
 }
 
-/// Least-area ellipse around the points over orientations: a grid of 32 angles in [0, π/2)
-/// (semi-axes are free, so a quarter turn covers every orientation) including the principal
-/// axes (angle 0), refined by golden-section search around the best grid angle.
+/// Least-area ellipse around the points: a grid of 32 orientations in [0, π/2) (semi-axes are
+/// free, so a quarter turn covers every orientation) including the principal axes (angle 0),
+/// centred on the bounding rectangle and refined by golden-section search of the orientation;
+/// and the orientation and centre of the minimum-area ellipse ([`min_volume_ellipse`]). The
+/// smaller wins.
 fn best_ellipse(points: &[[f64; 2]]) -> Option<Ellipse2> {
     const GRID: usize = 32;
     let step = std::f64::consts::FRAC_PI_2 / GRID as f64;
@@ -504,44 +506,112 @@ fn best_ellipse(points: &[[f64; 2]]) -> Option<Ellipse2> {
         }
     };
     for i in 0..GRID {
-        consider(ellipse_at(points, i as f64 * step), &mut best);
+        consider(ellipse_at(points, i as f64 * step, None), &mut best);
     }
     let start = best?;
-    let (mut lo, mut hi) = (start.theta - step, start.theta + step);
+    let (theta, _) = golden_min(start.theta - step, start.theta + step, 40, |t| {
+        ellipse_at(points, t, None).area()
+    });
+    consider(ellipse_at(points, theta, None), &mut best);
+
+    if let Some((centre, theta)) = min_volume_ellipse(points) {
+        consider(ellipse_at(points, theta, Some(centre)), &mut best);
+    }
+    best
+}
+
+/// Centre and orientation of the least-area ellipse around the points (Khachiyan's algorithm
+/// for the minimum-volume enclosing ellipsoid, on the points lifted to `(x, y, 1)`): the
+/// bounding-rectangle centre is optimal for symmetric sections but not for, e.g., a triangle,
+/// whose least-area ellipse is centred on its centroid. `None` for collinear points (the lifted
+/// moment matrix is singular) or no convergence; the caller rescales whatever this returns to
+/// the worst point, so containment never depends on the iteration's accuracy.
+fn min_volume_ellipse(points: &[[f64; 2]]) -> Option<([f64; 2], f64)> {
+    let n = points.len();
+    if n < 3 {
+        return None;
+    }
+    let lift = |p: &[f64; 2]| Vec3::new(p[0], p[1], 1.0);
+    let mut u = vec![1.0 / n as f64; n];
+    let mut x = points.iter().zip(&u).fold(Mat3::zeros(), |acc, (p, w)| {
+        acc + lift(p) * lift(p).transpose() * *w
+    });
+    for _ in 0..4000 {
+        let xi = x.try_inverse()?;
+        let (j, mj) = points
+            .iter()
+            .map(|p| {
+                let q = lift(p);
+                q.dot(&(xi * q))
+            })
+            .enumerate()
+            .fold(
+                (0, f64::NEG_INFINITY),
+                |b, (i, m)| if m > b.1 { (i, m) } else { b },
+            );
+        // Optimal when every lifted point has `qᵀ X⁻¹ q ≤ d + 1 = 3`.
+        if !mj.is_finite() || mj <= 3.0 * (1.0 + 1e-7) {
+            break;
+        }
+        let step = (mj - 3.0) / (3.0 * (mj - 1.0));
+        for w in u.iter_mut() {
+            *w *= 1.0 - step;
+        }
+        let qj = lift(points.get(j)?);
+        *u.get_mut(j)? += step;
+        x = x * (1.0 - step) + qj * qj.transpose() * step;
+    }
+    let c = points.iter().zip(&u).fold([0.0, 0.0], |acc, (p, w)| {
+        [acc[0] + w * p[0], acc[1] + w * p[1]]
+    });
+    let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+    for (p, w) in points.iter().zip(&u) {
+        let (dx, dy) = (p[0] - c[0], p[1] - c[1]);
+        sxx += w * dx * dx;
+        sxy += w * dx * dy;
+        syy += w * dy * dy;
+    }
+    let theta = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+    (c[0].is_finite() && c[1].is_finite() && theta.is_finite()).then_some((c, theta))
+}
+
+/// Golden-section search for a minimum of `f` on `[lo, hi]`: the better of the last two probes.
+fn golden_min(mut lo: f64, mut hi: f64, iterations: usize, f: impl Fn(f64) -> f64) -> (f64, f64) {
     let inv_phi = 0.5 * (5f64.sqrt() - 1.0);
     let mut x1 = hi - inv_phi * (hi - lo);
     let mut x2 = lo + inv_phi * (hi - lo);
-    let mut f1 = ellipse_at(points, x1);
-    let mut f2 = ellipse_at(points, x2);
-    for _ in 0..40 {
-        if f1.area() <= f2.area() {
+    let (mut f1, mut f2) = (f(x1), f(x2));
+    for _ in 0..iterations {
+        if f1 <= f2 {
             hi = x2;
             x2 = x1;
             f2 = f1;
             x1 = hi - inv_phi * (hi - lo);
-            f1 = ellipse_at(points, x1);
+            f1 = f(x1);
         } else {
             lo = x1;
             x1 = x2;
             f1 = f2;
             x2 = lo + inv_phi * (hi - lo);
-            f2 = ellipse_at(points, x2);
+            f2 = f(x2);
         }
     }
-    consider(f1, &mut best);
-    consider(f2, &mut best);
-    best
+    if f1 <= f2 {
+        (x1, f1)
+    } else {
+        (x2, f2)
+    }
 }
 
-/// Least-area ellipse with axes along `theta`, `theta + π/2` centred on the points' bounding
-/// rectangle in those axes.
+/// Least-area ellipse with axes along `theta`, `theta + π/2`, centred on `centre` (in the
+/// points' coordinates) or, for `None`, on the points' bounding rectangle in those axes.
 ///
 /// With `u = 1/a²`, `v = 1/b²` the points' constraints `xᵢ² u + yᵢ² v ≤ 1` are linear; along the
 /// ray `v/u = w²` the largest feasible scale puts the worst point on the boundary, leaving
 /// `a·b = g(w) = maxᵢ (xᵢ²/w + yᵢ² w)`, a maximum of convex functions of `w > 0`, minimised by
 /// golden-section search. The minimiser lies in `[w₀/2, 2w₀]`, `w₀ = √(X/Y)` (X, Y the largest
 /// `xᵢ²`, `yᵢ²`): `g(w₀) ≤ 2√(XY)` while `g(w) ≥ max(X/w, Y w)` exceeds that outside.
-fn ellipse_at(points: &[[f64; 2]], theta: f64) -> Ellipse2 {
+fn ellipse_at(points: &[[f64; 2]], theta: f64, centre: Option<[f64; 2]>) -> Ellipse2 {
     let (sn, cs) = theta.sin_cos();
     let rotated: Vec<[f64; 2]> = points
         .iter()
@@ -554,7 +624,10 @@ fn ellipse_at(points: &[[f64; 2]], theta: f64) -> Ellipse2 {
             hi[k] = hi[k].max(p[k]);
         }
     }
-    let (cx, cy) = (0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]));
+    let (cx, cy) = match centre {
+        Some(c) => (cs * c[0] + sn * c[1], cs * c[1] - sn * c[0]),
+        None => (0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])),
+    };
     let sq: Vec<[f64; 2]> = rotated
         .iter()
         .map(|p| [(p[0] - cx) * (p[0] - cx), (p[1] - cy) * (p[1] - cy)])
@@ -569,27 +642,8 @@ fn ellipse_at(points: &[[f64; 2]], theta: f64) -> Ellipse2 {
     } else {
         let g = |w: f64| sq.iter().map(|p| p[0] / w + p[1] * w).fold(0.0, f64::max);
         let w0 = (big_x / big_y).sqrt();
-        let (mut l, mut h) = ((0.5 * w0).ln(), (2.0 * w0).ln());
-        let inv_phi = 0.5 * (5f64.sqrt() - 1.0);
-        let mut x1 = h - inv_phi * (h - l);
-        let mut x2 = l + inv_phi * (h - l);
-        let (mut g1, mut g2) = (g(x1.exp()), g(x2.exp()));
-        for _ in 0..60 {
-            if g1 <= g2 {
-                h = x2;
-                x2 = x1;
-                g2 = g1;
-                x1 = h - inv_phi * (h - l);
-                g1 = g(x1.exp());
-            } else {
-                l = x1;
-                x1 = x2;
-                g1 = g2;
-                x2 = l + inv_phi * (h - l);
-                g2 = g(x2.exp());
-            }
-        }
-        let w_search = if g1 <= g2 { x1.exp() } else { x2.exp() };
+        let (ln_w, _) = golden_min((0.5 * w0).ln(), (2.0 * w0).ln(), 60, |x| g(x.exp()));
+        let w_search = ln_w.exp();
         let w = refine_aspect(&sq, w_search, &g);
         // Exact rescale: the worst point on the boundary, `a² = maxᵢ (xᵢ² + w² yᵢ²)`, `b = a/w`.
         let m = sq.iter().map(|p| p[0] + w * w * p[1]).fold(0.0, f64::max);
@@ -820,7 +874,7 @@ mod tests {
     #[test]
     fn ellipse_fit_of_a_rectangle_is_the_least_area_rule() {
         let pts = vec![[0.3, 0.1], [-0.3, 0.1], [0.3, -0.1], [-0.3, -0.1]];
-        let e = ellipse_at(&pts, 0.0);
+        let e = ellipse_at(&pts, 0.0, None);
         let (l, s) = least_area_ellipse(0.3, 0.1);
         assert!((e.a - l).abs() < 1e-12 && (e.b - s).abs() < 1e-12, "{e:?}");
     }
