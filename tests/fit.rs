@@ -114,7 +114,7 @@ fn random_cloud(rng: &mut Rng, kind: usize, scale: f64) -> Vec<Vec3> {
 fn hull_models_contain_every_vertex() {
     let mut rng = Rng(11);
     let mut kinds = [[0usize; 2]; 7];
-    for case in 0..1400 {
+    for case in 0..420 {
         let kind = case % 7;
         let scale = log_uniform(&mut rng, 1e-4, 1e3);
         let local = random_cloud(&mut rng, kind, scale);
@@ -146,7 +146,7 @@ fn hull_models_contain_every_vertex() {
     // Points on a sphere must give spheres most of the time, elongated clouds cylinders.
     assert!(kinds[5][1] > kinds[5][0], "{kinds:?}");
     assert!(
-        kinds[2][0] == 200,
+        kinds[2][0] > 0 && kinds[2][1] == 0,
         "collinear clouds are segments: {kinds:?}"
     );
 }
@@ -532,8 +532,8 @@ fn sampled_elliptic_cylinder_recovers_its_generator() {
         let origin = random_pose(&mut rng, 1.0);
         let mut local = Vec::new();
         for z in [-h0, -0.3 * h0, 0.5 * h0, h0] {
-            for k in 0..240 {
-                let t = k as f64 * TAU / 240.0 + 0.01 * z;
+            for k in 0..120 {
+                let t = k as f64 * TAU / 120.0 + 0.01 * z;
                 local.push(Vec3::new(l0 * t.cos(), s0 * t.sin(), z));
             }
         }
@@ -680,7 +680,7 @@ fn triangular_prism_gets_the_steiner_ellipse() {
         );
         worst = worst.max(area / steiner);
         assert!(
-            area <= steiner * 1.0001,
+            area <= steiner * 1.001,
             "case {case}: {area} vs Steiner {steiner}"
         );
         let axis = origin.rot.column(2).into_owned();

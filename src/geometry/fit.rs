@@ -491,13 +491,13 @@ impl Ellipse2 {
     }
 }
 
-/// Least-area ellipse around the points: a grid of 32 orientations in [0, π/2) (semi-axes are
+/// Least-area ellipse around the points: a grid of 24 orientations in [0, π/2) (semi-axes are
 /// free, so a quarter turn covers every orientation) including the principal axes (angle 0),
 /// centred on the bounding rectangle and refined by golden-section search of the orientation;
 /// and the orientation and centre of the minimum-area ellipse ([`min_volume_ellipse`]). The
 /// smaller wins.
 fn best_ellipse(points: &[[f64; 2]]) -> Option<Ellipse2> {
-    const GRID: usize = 32;
+    const GRID: usize = 24;
     let step = std::f64::consts::FRAC_PI_2 / GRID as f64;
     let mut best: Option<Ellipse2> = None;
     let consider = |e: Ellipse2, best: &mut Option<Ellipse2>| {
@@ -509,7 +509,7 @@ fn best_ellipse(points: &[[f64; 2]]) -> Option<Ellipse2> {
         consider(ellipse_at(points, i as f64 * step, None), &mut best);
     }
     let start = best?;
-    let (theta, _) = golden_min(start.theta - step, start.theta + step, 40, |t| {
+    let (theta, _) = golden_min(start.theta - step, start.theta + step, 30, |t| {
         ellipse_at(points, t, None).area()
     });
     consider(ellipse_at(points, theta, None), &mut best);
@@ -536,7 +536,7 @@ fn min_volume_ellipse(points: &[[f64; 2]]) -> Option<([f64; 2], f64)> {
     let mut x = points.iter().zip(&u).fold(Mat3::zeros(), |acc, (p, w)| {
         acc + lift(p) * lift(p).transpose() * *w
     });
-    for _ in 0..4000 {
+    for _ in 0..1000 {
         let xi = x.try_inverse()?;
         let (j, mj) = points
             .iter()
@@ -549,8 +549,9 @@ fn min_volume_ellipse(points: &[[f64; 2]]) -> Option<([f64; 2], f64)> {
                 (0, f64::NEG_INFINITY),
                 |b, (i, m)| if m > b.1 { (i, m) } else { b },
             );
-        // Optimal when every lifted point has `qᵀ X⁻¹ q ≤ d + 1 = 3`.
-        if !mj.is_finite() || mj <= 3.0 * (1.0 + 1e-7) {
+        // Optimal when every lifted point has `qᵀ X⁻¹ q ≤ d + 1 = 3`; 1e-4 leaves the area
+        // within ~1e-4 of the optimum, and the semi-axes are re-optimised afterwards.
+        if !mj.is_finite() || mj <= 3.0 * (1.0 + 1e-4) {
             break;
         }
         let step = (mj - 3.0) / (3.0 * (mj - 1.0));
@@ -642,7 +643,7 @@ fn ellipse_at(points: &[[f64; 2]], theta: f64, centre: Option<[f64; 2]>) -> Elli
     } else {
         let g = |w: f64| sq.iter().map(|p| p[0] / w + p[1] * w).fold(0.0, f64::max);
         let w0 = (big_x / big_y).sqrt();
-        let (ln_w, _) = golden_min((0.5 * w0).ln(), (2.0 * w0).ln(), 60, |x| g(x.exp()));
+        let (ln_w, _) = golden_min((0.5 * w0).ln(), (2.0 * w0).ln(), 40, |x| g(x.exp()));
         let w_search = ln_w.exp();
         let w = refine_aspect(&sq, w_search, &g);
         // Exact rescale: the worst point on the boundary, `a² = maxᵢ (xᵢ² + w² yᵢ²)`, `b = a/w`.
