@@ -2,6 +2,9 @@
 //! bodies, sizes, forward kinematics computed here independently), mesh hulls against their
 //! STL files, every documented error with its file, line and key, and garbage input.
 
+// The URDFs write π/2, π, 2π to 11 or 12 digits; the tests use their numbers as written.
+#![allow(clippy::approx_constant)]
+
 use dual_arm_guard::cell::{self, stl, urdf, BodyRef, CellError, CellSpec};
 use dual_arm_guard::geometry::shape::Shape;
 use dual_arm_guard::guard::DistanceMode;
@@ -1114,7 +1117,7 @@ fn urdf_and_mesh_errors_name_their_file_and_line() {
     let parse_cases: Vec<(String, usize, Option<&str>, &str)> = vec![
         (coll(r#"<box size="1 nan 1"/>"#), 5, Some("link 'l1' <collision> 1 <box> `size`"), "not 3 finite numbers"),
         (coll(r#"<box size="1 1"/>"#), 5, Some("link 'l1' <collision> 1 <box> `size`"), "not 3 finite numbers"),
-        (format!("<collision><origin xyz=\"0 0 2e3\"/><geometry><sphere radius=\"1\"/></geometry></collision>"), 5, Some("link 'l1' <collision> 1 <origin> `xyz`"), "within ±1000 m"),
+        ("<collision><origin xyz=\"0 0 2e3\"/><geometry><sphere radius=\"1\"/></geometry></collision>".to_string(), 5, Some("link 'l1' <collision> 1 <origin> `xyz`"), "within ±1000 m"),
         ("<inertial><mass value=\"-1\"/><inertia ixx=\"0\" ixy=\"0\" ixz=\"0\" iyy=\"0\" iyz=\"0\" izz=\"0\"/></inertial>".into(), 5, Some("link 'l1' <inertial> <mass>"), "negative"),
         ("<inertial><mass value=\"1\"/></inertial>".into(), 5, Some("link 'l1' <inertial>"), "needs <inertia>"),
     ];
@@ -1264,6 +1267,38 @@ fn urdf_and_mesh_errors_name_their_file_and_line() {
     };
     assert_eq!(vertices.len(), 4);
     assert!(vertices.iter().all(|v| v.amax() == 0.5 || v.amax() == 0.0));
+    // A big mesh: a triangle fan over a sphere's points (all hull vertices) is refused, a
+    // dense cloud inside a tetrahedron reduces to it, exactly.
+    let mut rng = Rng(17);
+    let sphere: Vec<[f32; 3]> = (0..5000)
+        .map(|_| {
+            let d = rng.dir();
+            [d.x as f32, d.y as f32, d.z as f32]
+        })
+        .collect();
+    let fan: Vec<[[f32; 3]; 3]> = sphere.windows(3).map(|w| [w[0], w[1], w[2]]).collect();
+    expect_err(
+        with_mesh(stl_binary(&fan)),
+        "/mem/r.urdf",
+        Some(5),
+        Some("link 'l1' <collision> 1"),
+        "more than 4096 vertices",
+    );
+    let mut cloud = tetra_with_interior();
+    for _ in 0..1500 {
+        let (a, b, c) = (rng.next() as f32, rng.next() as f32, rng.next() as f32);
+        let s = (a + b + c).max(1.0) * 1.01;
+        cloud.push([
+            [a / s, b / s, c / s],
+            [b / s, c / s, a / s],
+            [c / s, a / s, b / s],
+        ]);
+    }
+    let t = with_mesh(stl_binary(&cloud)).unwrap();
+    let Shape::Hull { vertices } = &t.arms[0].bodies[0].shape else {
+        panic!()
+    };
+    assert_eq!(vertices.len(), 4, "{vertices:?}");
     // A flat mesh is kept as its points.
     let flat = stl_binary(&[[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]]);
     let f = with_mesh(flat).unwrap();

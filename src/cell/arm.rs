@@ -353,8 +353,19 @@ pub(crate) fn check_mesh_name(uri: &str) -> Result<(), String> {
     }
 }
 
+/// Most points given to one run of the convex hull: the incremental hull tests every point
+/// against every face, so its cost grows with the square of the point count.
+const HULL_CHUNK: usize = 512;
+/// Most vertices a mesh's convex hull may have (after the chunked reduction below): a body's
+/// support map and hull topology are built on them, and more is a mesh to simplify.
+pub const MAX_HULL_VERTICES: usize = 4096;
+
 /// The mesh's vertices scaled, reduced to the vertices of their convex hull (all of them when
 /// the points are flat: GJK works on point sets).
+///
+/// Large meshes are first reduced chunk by chunk: `conv(P) = conv(⋃ hull vertices of the
+/// chunks)`, so the result is exact, and the cost is linear in the number of points for a
+/// fixed chunk size. A hull with more than [`MAX_HULL_VERTICES`] vertices is an error.
 pub(crate) fn hull_of_scaled(vertices: &[Vec3], scale: &Vec3) -> Result<Vec<Vec3>, String> {
     if vertices.is_empty() {
         return Err("the mesh has no vertices".into());
@@ -362,14 +373,35 @@ pub(crate) fn hull_of_scaled(vertices: &[Vec3], scale: &Vec3) -> Result<Vec<Vec3
     if !scale.iter().all(|s| s.is_finite() && *s != 0.0) {
         return Err(format!("mesh scale {scale:?} must be finite and nonzero"));
     }
-    let scaled: Vec<Vec3> = vertices.iter().map(|v| v.component_mul(scale)).collect();
-    if let Some(v) = scaled.iter().find(|v| v.amax() > MAX_COORDINATE) {
+    let mut points: Vec<Vec3> = vertices.iter().map(|v| v.component_mul(scale)).collect();
+    if let Some(v) = points.iter().find(|v| v.amax() > MAX_COORDINATE) {
         return Err(format!(
             "scaled mesh vertex {v:?} is beyond ±{MAX_COORDINATE} m"
         ));
     }
-    Ok(match hull_vertex_indices(&scaled) {
-        Some(idx) => idx.into_iter().map(|i| scaled[i]).collect(),
-        None => scaled,
+    while points.len() > 2 * HULL_CHUNK {
+        let mut kept = Vec::with_capacity(points.len());
+        for chunk in points.chunks(HULL_CHUNK) {
+            match hull_vertex_indices(chunk) {
+                Some(idx) => kept.extend(idx.into_iter().map(|i| chunk[i])),
+                None => kept.extend_from_slice(chunk),
+            }
+        }
+        // Stop when a pass removes less than a tenth: most points are hull vertices.
+        let progress = kept.len() * 10 < points.len() * 9;
+        points = kept;
+        if !progress {
+            break;
+        }
+    }
+    if points.len() > MAX_HULL_VERTICES {
+        return Err(format!(
+            "the mesh's convex hull has more than {MAX_HULL_VERTICES} vertices ({} after reduction); simplify the collision mesh",
+            points.len()
+        ));
+    }
+    Ok(match hull_vertex_indices(&points) {
+        Some(idx) => idx.into_iter().map(|i| points[i]).collect(),
+        None => points,
     })
 }

@@ -23,12 +23,15 @@ pub const MAX_CELL_BYTES: u64 = 4 << 20;
 /// Largest number of obstacles, and of ignored pairs.
 pub const MAX_ENTRIES: usize = 10_000;
 
+/// One `ignore_pairs` entry (its length is checked after parsing, to name it).
+type PairToml = Spanned<Vec<Spanned<String>>>;
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct CellToml {
     name: Spanned<String>,
     #[serde(default)]
-    ignore_pairs: Option<Spanned<Vec<Spanned<Vec<Spanned<String>>>>>>,
+    ignore_pairs: Option<Spanned<Vec<PairToml>>>,
     arm: Spanned<Vec<Spanned<ArmToml>>>,
     #[serde(default)]
     guard: Option<GuardToml>,
