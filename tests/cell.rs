@@ -539,7 +539,7 @@ fn test_urdf(l1_collision: &str, extra: &str) -> String {
   <link name="l1">
     {l1_collision}
   </link>
-  <link name="l2"><collision><geometry><sphere radius="0.1"/></geometry></collision></link>
+  <link name="l2"><collision><geometry><sphere radius="0.1"/></geometry></collision><inertial><origin xyz="0.1 0 0" rpy="0 0 1.5707963267948966"/><mass value="2"/><inertia ixx="1" ixy="0" ixz="0" iyy="2" iyz="0" izz="3"/></inertial></link>
   <link name="tip"/>
   <joint name="j1" type="revolute">
     <parent link="base"/><child link="l1"/>
@@ -669,6 +669,12 @@ mesh = { file = "rock.stl", scale = [2.0, 2.0, 2.0] }
     // tip at q = (π/2, 0): (0, 0, 1) + Rz(π/2) (1.5, 0, 0).
     let f = frames(arm, &[std::f64::consts::FRAC_PI_2, 0.0]);
     assert!((f.pose[3].trans - Vec3::new(0.0, 1.5, 1.0)).norm() < 1e-12);
+    // l2's inertia, given in a frame turned 90° about z, in the link frame: x and y swap.
+    let i2 = arm.chain.links[2].inertial.unwrap();
+    assert_eq!(i2.mass, 2.0);
+    assert_eq!(i2.com, Vec3::new(0.1, 0.0, 0.0));
+    assert!((i2.inertia - Mat3::from_diagonal(&Vec3::new(2.0, 1.0, 3.0))).amax() < 1e-15);
+    assert!(arm.chain.links[1].inertial.is_none());
     assert_eq!(spec.guard.k1, Some(1.5));
     assert_eq!(spec.guard.k3, Some(-2.0));
     assert_eq!(spec.guard.distance_mode, Some(DistanceMode::AllPairs));
@@ -860,6 +866,17 @@ fn cell_file_errors_name_their_line_and_key() {
         Some(5),
         Some("arm[1].tip"),
         "no movable joint",
+    );
+    let floating = test_urdf(BOX_L1, "").replace(
+        r#"name="j2" type="continuous""#,
+        r#"name="j2" type="floating""#,
+    );
+    expect_err(
+        mem(&cell_text("", ""), &[("r.urdf", floating.into_bytes())]),
+        "/mem/cell.toml",
+        Some(5),
+        Some("arm[1].tip"),
+        "is Floating",
     );
     // NaN / inf / huge in poses (TOML has nan and inf literals).
     let base = |b: &str| {
@@ -1404,6 +1421,16 @@ fn parsers_survive_garbage_truncation_and_huge_counts() {
         .collect();
     let e = urdf::parse(&format!("<robot>{many_links}</robot>"), p).unwrap_err();
     assert!(e.message.contains("more than 10000 links"), "{e}");
+    // TOML nesting: arrays, inline tables, dotted keys, table headers.
+    let nowhere = Path::new("/nonexistent");
+    for deep in [
+        format!("name = {}{}", "[".repeat(100_000), "]".repeat(100_000)),
+        format!("x = {}1{}", "{a = ".repeat(50_000), "}".repeat(50_000)),
+        format!("{} = 1", vec!["a"; 100_000].join(".")),
+        format!("[{}]", vec!["a"; 100_000].join(".")),
+    ] {
+        assert!(cell::load_str(&deep, nowhere, p).is_err());
+    }
     let dtd = "<!DOCTYPE r [<!ENTITY a \"aaaa\">]><robot name='&a;'/>";
     assert!(urdf::parse(dtd, p).is_err());
 }

@@ -43,6 +43,16 @@ pub fn chain_path(urdf: &Urdf, root: &str, tip: &str) -> Result<Vec<usize>, Stri
 
 /// The input joints of the path (movable, not mimic), in order; `Err` when there is none.
 pub fn inputs(urdf: &Urdf, path: &[usize], root: &str, tip: &str) -> Result<Vec<usize>, String> {
+    if let Some(&j) = path
+        .iter()
+        .find(|&&j| matches!(urdf.joints[j].kind, JointType::Floating | JointType::Planar))
+    {
+        return Err(format!(
+            "joint '{}' between root and tip is {:?}: an arm's path has revolute, continuous, prismatic and fixed joints only",
+            urdf.joints[j].name,
+            urdf.joints[j].kind
+        ));
+    }
     let inputs: Vec<usize> = path
         .iter()
         .copied()
