@@ -194,6 +194,14 @@ pub fn build_arm(
     let mut urdf_link: Vec<usize> = Vec::new();
     let mut stack: Vec<(usize, Option<usize>)> = vec![(r, None)];
     while let Some((l, parent)) = stack.pop() {
+        // A parsed URDF is a tree; this bounds the walk should its public fields be edited.
+        if links.len() >= urdf.links.len() {
+            return Err(err(
+                None,
+                None,
+                "the URDF's joints do not form a tree".into(),
+            ));
+        }
         let link = &urdf.links[l];
         let index = links.len();
         let (origin, motion) = match (parent, link.parent_joint) {
