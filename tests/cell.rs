@@ -386,14 +386,84 @@ fn panda_forward_kinematics_matches_the_urdf_numbers() {
     assert!((f.pose[link8].rot * Vec3::z() - Vec3::new(0.0, 0.0, -1.0)).norm() < 1e-12);
     let mut rng = Rng(11);
     for _ in 0..50 {
-        let q: Vec<f64> = (0..7).map(|i| lower_upper(i, &mut rng)).collect();
+        let q: Vec<f64> = (0..7).map(|_| 5.0 * rng.next() - 2.5).collect();
         let want = fk(&panda_joints(), &q);
         assert_pose(&frames(arm, &q).pose[hand], &want, 1e-12, "hand");
     }
 }
 
-fn lower_upper(_i: usize, rng: &mut Rng) -> f64 {
-    5.0 * rng.next() - 2.5
+/// baxter.urdf, torso → left_gripper.
+fn baxter_left_joints() -> Vec<J> {
+    vec![
+        J {
+            xyz: [0.024645, 0.219645, 0.118588],
+            rpy: [0.0, 0.0, 0.7854],
+            axis: None,
+        },
+        J {
+            xyz: [0.055695, 0.0, 0.011038],
+            rpy: [0.0; 3],
+            axis: Some(2),
+        },
+        J {
+            xyz: [0.069, 0.0, 0.27035],
+            rpy: [-H, 0.0, 0.0],
+            axis: Some(2),
+        },
+        J {
+            xyz: [0.102, 0.0, 0.0],
+            rpy: [H, 0.0, H],
+            axis: Some(2),
+        },
+        J {
+            xyz: [0.069, 0.0, 0.26242],
+            rpy: [-H, -H, 0.0],
+            axis: Some(2),
+        },
+        J {
+            xyz: [0.10359, 0.0, 0.0],
+            rpy: [H, 0.0, H],
+            axis: Some(2),
+        },
+        J {
+            xyz: [0.01, 0.0, 0.2707],
+            rpy: [-H, -H, 0.0],
+            axis: Some(2),
+        },
+        J {
+            xyz: [0.115975, 0.0, 0.0],
+            rpy: [H, 0.0, H],
+            axis: Some(2),
+        },
+        J {
+            xyz: [0.0, 0.0, 0.11355],
+            rpy: [0.0; 3],
+            axis: None,
+        },
+        J {
+            xyz: [0.0, 0.0, 0.025],
+            rpy: [0.0; 3],
+            axis: None,
+        },
+        J {
+            xyz: [0.0, 0.0, 0.1327],
+            rpy: [0.0; 3],
+            axis: None,
+        },
+    ]
+}
+
+#[test]
+fn baxter_forward_kinematics_matches_the_urdf_numbers() {
+    let c = load_cell("baxter");
+    let arm = &c.arms[0];
+    let tip = link_index(arm, "left_gripper");
+    let mut rng = Rng(13);
+    for _ in 0..50 {
+        let q: Vec<f64> = (0..7).map(|_| 3.0 * rng.next() - 1.5).collect();
+        let want = fk(&baxter_left_joints(), &q);
+        assert_pose(&frames(arm, &q).pose[tip], &want, 1e-12, "left_gripper");
+    }
 }
 
 #[test]
@@ -793,7 +863,15 @@ fn cell_file_errors_name_their_line_and_key() {
         "/mem/cell.toml",
         Some(2),
         None,
-        "",
+        "expected `]`",
+    );
+    // Wrong value type.
+    expect_err(
+        mem("name = \"t\"\n[[arm]]\nurdf = 3\n", &u()),
+        "/mem/cell.toml",
+        Some(3),
+        None,
+        "expected a string",
     );
     // Unknown key (a typo).
     expect_err(
