@@ -2,6 +2,9 @@
 //! bodies, sizes, forward kinematics computed here independently), mesh hulls against their
 //! STL files, every documented error with its file, line and key, and garbage input.
 
+// The URDFs write π/2, π, 2π to 11 or 12 digits; the tests use their numbers as written.
+#![allow(clippy::approx_constant)]
+
 use dual_arm_guard::cell::{self, stl, urdf, BodyRef, CellError, CellSpec};
 use dual_arm_guard::geometry::shape::Shape;
 use dual_arm_guard::guard::DistanceMode;
@@ -383,14 +386,84 @@ fn panda_forward_kinematics_matches_the_urdf_numbers() {
     assert!((f.pose[link8].rot * Vec3::z() - Vec3::new(0.0, 0.0, -1.0)).norm() < 1e-12);
     let mut rng = Rng(11);
     for _ in 0..50 {
-        let q: Vec<f64> = (0..7).map(|i| lower_upper(i, &mut rng)).collect();
+        let q: Vec<f64> = (0..7).map(|_| 5.0 * rng.next() - 2.5).collect();
         let want = fk(&panda_joints(), &q);
         assert_pose(&frames(arm, &q).pose[hand], &want, 1e-12, "hand");
     }
 }
 
-fn lower_upper(_i: usize, rng: &mut Rng) -> f64 {
-    5.0 * rng.next() - 2.5
+/// baxter.urdf, torso → left_gripper.
+fn baxter_left_joints() -> Vec<J> {
+    vec![
+        J {
+            xyz: [0.024645, 0.219645, 0.118588],
+            rpy: [0.0, 0.0, 0.7854],
+            axis: None,
+        },
+        J {
+            xyz: [0.055695, 0.0, 0.011038],
+            rpy: [0.0; 3],
+            axis: Some(2),
+        },
+        J {
+            xyz: [0.069, 0.0, 0.27035],
+            rpy: [-H, 0.0, 0.0],
+            axis: Some(2),
+        },
+        J {
+            xyz: [0.102, 0.0, 0.0],
+            rpy: [H, 0.0, H],
+            axis: Some(2),
+        },
+        J {
+            xyz: [0.069, 0.0, 0.26242],
+            rpy: [-H, -H, 0.0],
+            axis: Some(2),
+        },
+        J {
+            xyz: [0.10359, 0.0, 0.0],
+            rpy: [H, 0.0, H],
+            axis: Some(2),
+        },
+        J {
+            xyz: [0.01, 0.0, 0.2707],
+            rpy: [-H, -H, 0.0],
+            axis: Some(2),
+        },
+        J {
+            xyz: [0.115975, 0.0, 0.0],
+            rpy: [H, 0.0, H],
+            axis: Some(2),
+        },
+        J {
+            xyz: [0.0, 0.0, 0.11355],
+            rpy: [0.0; 3],
+            axis: None,
+        },
+        J {
+            xyz: [0.0, 0.0, 0.025],
+            rpy: [0.0; 3],
+            axis: None,
+        },
+        J {
+            xyz: [0.0, 0.0, 0.1327],
+            rpy: [0.0; 3],
+            axis: None,
+        },
+    ]
+}
+
+#[test]
+fn baxter_forward_kinematics_matches_the_urdf_numbers() {
+    let c = load_cell("baxter");
+    let arm = &c.arms[0];
+    let tip = link_index(arm, "left_gripper");
+    let mut rng = Rng(13);
+    for _ in 0..50 {
+        let q: Vec<f64> = (0..7).map(|_| 3.0 * rng.next() - 1.5).collect();
+        let want = fk(&baxter_left_joints(), &q);
+        assert_pose(&frames(arm, &q).pose[tip], &want, 1e-12, "left_gripper");
+    }
 }
 
 #[test]
@@ -536,7 +609,7 @@ fn test_urdf(l1_collision: &str, extra: &str) -> String {
   <link name="l1">
     {l1_collision}
   </link>
-  <link name="l2"><collision><geometry><sphere radius="0.1"/></geometry></collision></link>
+  <link name="l2"><collision><geometry><sphere radius="0.1"/></geometry></collision><inertial><origin xyz="0.1 0 0" rpy="0 0 1.5707963267948966"/><mass value="2"/><inertia ixx="1" ixy="0" ixz="0" iyy="2" iyz="0" izz="3"/></inertial></link>
   <link name="tip"/>
   <joint name="j1" type="revolute">
     <parent link="base"/><child link="l1"/>
@@ -666,6 +739,12 @@ mesh = { file = "rock.stl", scale = [2.0, 2.0, 2.0] }
     // tip at q = (π/2, 0): (0, 0, 1) + Rz(π/2) (1.5, 0, 0).
     let f = frames(arm, &[std::f64::consts::FRAC_PI_2, 0.0]);
     assert!((f.pose[3].trans - Vec3::new(0.0, 1.5, 1.0)).norm() < 1e-12);
+    // l2's inertia, given in a frame turned 90° about z, in the link frame: x and y swap.
+    let i2 = arm.chain.links[2].inertial.unwrap();
+    assert_eq!(i2.mass, 2.0);
+    assert_eq!(i2.com, Vec3::new(0.1, 0.0, 0.0));
+    assert!((i2.inertia - Mat3::from_diagonal(&Vec3::new(2.0, 1.0, 3.0))).amax() < 1e-15);
+    assert!(arm.chain.links[1].inertial.is_none());
     assert_eq!(spec.guard.k1, Some(1.5));
     assert_eq!(spec.guard.k3, Some(-2.0));
     assert_eq!(spec.guard.distance_mode, Some(DistanceMode::AllPairs));
@@ -784,7 +863,15 @@ fn cell_file_errors_name_their_line_and_key() {
         "/mem/cell.toml",
         Some(2),
         None,
-        "",
+        "expected `]`",
+    );
+    // Wrong value type.
+    expect_err(
+        mem("name = \"t\"\n[[arm]]\nurdf = 3\n", &u()),
+        "/mem/cell.toml",
+        Some(3),
+        None,
+        "expected a string",
     );
     // Unknown key (a typo).
     expect_err(
@@ -857,6 +944,17 @@ fn cell_file_errors_name_their_line_and_key() {
         Some(5),
         Some("arm[1].tip"),
         "no movable joint",
+    );
+    let floating = test_urdf(BOX_L1, "").replace(
+        r#"name="j2" type="continuous""#,
+        r#"name="j2" type="floating""#,
+    );
+    expect_err(
+        mem(&cell_text("", ""), &[("r.urdf", floating.into_bytes())]),
+        "/mem/cell.toml",
+        Some(5),
+        Some("arm[1].tip"),
+        "is Floating",
     );
     // NaN / inf / huge in poses (TOML has nan and inf literals).
     let base = |b: &str| {
@@ -1114,7 +1212,7 @@ fn urdf_and_mesh_errors_name_their_file_and_line() {
     let parse_cases: Vec<(String, usize, Option<&str>, &str)> = vec![
         (coll(r#"<box size="1 nan 1"/>"#), 5, Some("link 'l1' <collision> 1 <box> `size`"), "not 3 finite numbers"),
         (coll(r#"<box size="1 1"/>"#), 5, Some("link 'l1' <collision> 1 <box> `size`"), "not 3 finite numbers"),
-        (format!("<collision><origin xyz=\"0 0 2e3\"/><geometry><sphere radius=\"1\"/></geometry></collision>"), 5, Some("link 'l1' <collision> 1 <origin> `xyz`"), "within ±1000 m"),
+        ("<collision><origin xyz=\"0 0 2e3\"/><geometry><sphere radius=\"1\"/></geometry></collision>".to_string(), 5, Some("link 'l1' <collision> 1 <origin> `xyz`"), "within ±1000 m"),
         ("<inertial><mass value=\"-1\"/><inertia ixx=\"0\" ixy=\"0\" ixz=\"0\" iyy=\"0\" iyz=\"0\" izz=\"0\"/></inertial>".into(), 5, Some("link 'l1' <inertial> <mass>"), "negative"),
         ("<inertial><mass value=\"1\"/></inertial>".into(), 5, Some("link 'l1' <inertial>"), "needs <inertia>"),
     ];
@@ -1264,6 +1362,38 @@ fn urdf_and_mesh_errors_name_their_file_and_line() {
     };
     assert_eq!(vertices.len(), 4);
     assert!(vertices.iter().all(|v| v.amax() == 0.5 || v.amax() == 0.0));
+    // A big mesh: a triangle fan over a sphere's points (all hull vertices) is refused, a
+    // dense cloud inside a tetrahedron reduces to it, exactly.
+    let mut rng = Rng(17);
+    let sphere: Vec<[f32; 3]> = (0..5000)
+        .map(|_| {
+            let d = rng.dir();
+            [d.x as f32, d.y as f32, d.z as f32]
+        })
+        .collect();
+    let fan: Vec<[[f32; 3]; 3]> = sphere.windows(3).map(|w| [w[0], w[1], w[2]]).collect();
+    expect_err(
+        with_mesh(stl_binary(&fan)),
+        "/mem/r.urdf",
+        Some(5),
+        Some("link 'l1' <collision> 1"),
+        "more than 4096 vertices",
+    );
+    let mut cloud = tetra_with_interior();
+    for _ in 0..1500 {
+        let (a, b, c) = (rng.next() as f32, rng.next() as f32, rng.next() as f32);
+        let s = (a + b + c).max(1.0) * 1.01;
+        cloud.push([
+            [a / s, b / s, c / s],
+            [b / s, c / s, a / s],
+            [c / s, a / s, b / s],
+        ]);
+    }
+    let t = with_mesh(stl_binary(&cloud)).unwrap();
+    let Shape::Hull { vertices } = &t.arms[0].bodies[0].shape else {
+        panic!()
+    };
+    assert_eq!(vertices.len(), 4, "{vertices:?}");
     // A flat mesh is kept as its points.
     let flat = stl_binary(&[[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]]);
     let f = with_mesh(flat).unwrap();
@@ -1369,6 +1499,16 @@ fn parsers_survive_garbage_truncation_and_huge_counts() {
         .collect();
     let e = urdf::parse(&format!("<robot>{many_links}</robot>"), p).unwrap_err();
     assert!(e.message.contains("more than 10000 links"), "{e}");
+    // TOML nesting: arrays, inline tables, dotted keys, table headers.
+    let nowhere = Path::new("/nonexistent");
+    for deep in [
+        format!("name = {}{}", "[".repeat(100_000), "]".repeat(100_000)),
+        format!("x = {}1{}", "{a = ".repeat(50_000), "}".repeat(50_000)),
+        format!("{} = 1", vec!["a"; 100_000].join(".")),
+        format!("[{}]", vec!["a"; 100_000].join(".")),
+    ] {
+        assert!(cell::load_str(&deep, nowhere, p).is_err());
+    }
     let dtd = "<!DOCTYPE r [<!ENTITY a \"aaaa\">]><robot name='&a;'/>";
     assert!(urdf::parse(dtd, p).is_err());
 }
