@@ -10,7 +10,7 @@
 //! says which is right, and the test prints that.
 
 use dual_arm_guard::cell;
-use dual_arm_guard::guard::{self, Data, DistanceMode, Model, Owner};
+use dual_arm_guard::guard::{self, distance, Data, DistanceMode, Model, Owner};
 use dual_arm_guard::robot::chain::{Chain, ChainFrames};
 use dual_arm_guard::robot::chain_dynamics::{inverse_dynamics, mass_matrix, DynamicsWorkspace};
 use dual_arm_guard::Vec3;
@@ -22,6 +22,8 @@ const JACOBIAN_TOL: f64 = 1e-12;
 const MASS_TOL: f64 = 1e-10;
 const TORQUE_TOL: f64 = 1e-9;
 const DISTANCE_TOL: f64 = 1e-9;
+/// The script certifies every pair within this of coal's minimum.
+const CANDIDATE_BAND: f64 = 1e-5;
 
 #[derive(Deserialize)]
 struct Reference {
@@ -159,6 +161,9 @@ struct Errors {
     coal_pairs_vs_exact: f64,
     coal_default_vs_exact: f64,
     distances_checked: usize,
+    pair_exact: f64,
+    pairs_checked: usize,
+    default_settled: usize,
     separated: usize,
     near: usize,
     contact: usize,
@@ -292,6 +297,60 @@ fn check_distance(
                 "{cell} #{c} {what} {mode:?}: closest pair {pair:?} is not among the reference's"
             );
         }
+        // Every pair the reference certified (those within 1e-5 m of coal's minimum) against
+        // the crate's own distance for that pair. In contact the hierarchical search skips the
+        // pairs after the first touching one whatever the reach (`fine_stage`), so there only
+        // the all-pairs search reports the certified touching pair.
+        if exact == 0.0 && mode == DistanceMode::Hierarchical {
+            continue;
+        }
+        let reach = 2.0 * CANDIDATE_BAND;
+        let sep = distance::distance_within(model, &mut data, q[0], q[1], mode, reach);
+        let ours: Vec<_> = distance::pairs_within(model, &data, sep.distance, reach)
+            .map(|(p, d, _, _)| {
+                let s1 = body_ident(model, p.side1.0, usize::from(p.side1.1));
+                let s2 = body_ident(model, p.side2.0, usize::from(p.side2.1));
+                (s1, s2, d)
+            })
+            .collect();
+        for p in &rec.candidates {
+            let d = ours
+                .iter()
+                .find(|(s1, s2, _)| *s1 == p.side1 && *s2 == p.side2)
+                .map(|o| o.2)
+                .unwrap_or_else(|| {
+                    panic!(
+                        "{cell} #{c} {what} {mode:?}: pair {:?}–{:?} not within reach",
+                        p.side1, p.side2
+                    )
+                });
+            assert!(
+                (d - p.exact).abs() <= DISTANCE_TOL,
+                "{cell} #{c} {what} {mode:?}: pair {:?}–{:?} at {d}, exact {}",
+                p.side1,
+                p.side2,
+                p.exact
+            );
+            err.pair_exact = err.pair_exact.max((d - p.exact).abs());
+            err.pairs_checked += 1;
+            if m > 0 || p.exact == 0.0 {
+                continue;
+            }
+            if (p.coal_default - p.exact).abs() > DISTANCE_TOL {
+                err.default_settled += 1;
+            }
+            if (p.coal - d).abs() > DISTANCE_TOL {
+                err.disagreements.push(format!(
+                    "{cell} #{c} {what} {mode:?} pair {:?}–{:?}: crate {d:.12e}, coal {:.12e}, \
+                     exact {:.12e} — the crate is right (coal off by {:.2e})",
+                    p.side1,
+                    p.side2,
+                    p.coal,
+                    p.exact,
+                    p.coal - p.exact
+                ));
+            }
+        }
     }
     err.distances_checked += 1;
     if (found[0] - rec.coal).abs() > DISTANCE_TOL {
@@ -393,8 +452,10 @@ fn check_cell(cell: &str) {
          M         max error {:.2e} ({} matrices), τ max error {:.2e}\n  \
          distance  max |crate − exact| {:.2e}, |crate − coal| {:.2e}, |coal − exact| {:.2e} \
          ({} minima, both modes)\n  \
+         pairs     max |crate − exact| {:.2e} ({} certified pairs near the minimum, both modes)\n  \
          coal per pair (separated, within 1e-5 m of the minimum): max |coal − exact| {:.2e} \
-         with GJK tolerance 1e-12, {:.2e} with coal's default",
+         with GJK tolerance 1e-12, {:.2e} with coal's default (off by more than 1e-9 m on {} \
+         pairs, where the exact value agrees with the crate)",
         reference.configurations.len(),
         err.separated,
         err.near,
@@ -410,8 +471,11 @@ fn check_cell(cell: &str) {
         err.distance_coal,
         err.coal_vs_exact,
         err.distances_checked,
+        err.pair_exact,
+        err.pairs_checked,
         err.coal_pairs_vs_exact,
         err.coal_default_vs_exact,
+        err.default_settled,
     );
     for d in &err.disagreements {
         println!("  {d}");

@@ -27,7 +27,11 @@ between a separated and a colliding configuration) and stores per configuration:
   1e-12), and, for every pair within 1e-5 m of that minimum, a certified exact distance: GJK in
   40-digit arithmetic (mpmath) with exact support functions, run until its primal value (the
   distance of two feasible points, exact convex combinations of the bodies' points) and its dual
-  value (a separating plane's offset, with the exact support point) agree to 1e-18 m.
+  value (a separating plane's offset, with the exact support point) agree to 1e-18 m; and coal
+  with its default request (GJK tolerance 1e-6) on the same pairs, to show what that gives.
+
+Before writing anything it checks the exact distance against closed forms and brute force
+(`self_test`). tests/data/reference/README.md describes the files and the results.
 
 Run with the venv that has pin, coal, example-robot-data, numpy and mpmath:
     /tmp/refvenv/bin/python tests/reference/make_reference.py [--cells ur5_pair,...]
