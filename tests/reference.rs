@@ -15,6 +15,7 @@ use dual_arm_guard::robot::chain::{Chain, ChainFrames};
 use dual_arm_guard::robot::chain_dynamics::{inverse_dynamics, mass_matrix, DynamicsWorkspace};
 use dual_arm_guard::Vec3;
 use serde::Deserialize;
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
 const FRAME_TOL: f64 = 1e-12;
@@ -39,6 +40,7 @@ struct Reference {
 struct ArmInfo {
     joints: Vec<String>,
     links: Vec<String>,
+    moved: Vec<String>,
     bodies: Vec<(String, usize, String)>,
 }
 
@@ -168,6 +170,9 @@ struct Errors {
     near: usize,
     contact: usize,
     disagreements: Vec<String>,
+    /// Per arm, the links whose frames and Jacobians were checked.
+    frame_links: [BTreeSet<String>; 2],
+    jacobian_links: [BTreeSet<String>; 2],
 }
 
 fn check_arm(
@@ -192,6 +197,7 @@ fn check_arm(
             err.frames = err.frames.max((pose.trans[r] - f.trans[r]).abs());
         }
         err.frames_checked += 1;
+        err.frame_links[arm].insert(f.link.clone());
     }
     let mut cols = vec![Vec3::zeros(); n];
     for j in &rec.jacobians {
@@ -205,6 +211,7 @@ fn check_arm(
             }
         }
         err.jacobians_checked += 1;
+        err.jacobian_links[arm].insert(j.link.clone());
     }
     if !rec.mass.is_empty() {
         let mut m = vec![0.0; n * n];
@@ -481,6 +488,18 @@ fn check_cell(cell: &str) {
         println!("  {d}");
     }
 
+    // Every link's frame, and a point on every moving link, checked somewhere.
+    for (a, info) in reference.arms.iter().enumerate() {
+        let links: BTreeSet<String> = info.links.iter().cloned().collect();
+        let moved: BTreeSet<String> = info.moved.iter().cloned().collect();
+        assert_eq!(err.frame_links[a], links, "{cell} arm {}: frames", a + 1);
+        assert_eq!(
+            err.jacobian_links[a],
+            moved,
+            "{cell} arm {}: Jacobians",
+            a + 1
+        );
+    }
     assert!(err.frames_checked >= 600 && err.jacobians_checked >= 400 && err.mass_checked >= 400);
     assert!(
         err.separated + err.near >= 200 && err.near >= 40,
