@@ -175,9 +175,11 @@ fn select_least(order: &mut [(f64, u32)]) -> (f64, u32) {
 
 /// Stage 2 after [`coarse_stage`] with the same `mode`: GJK on the pairs (in bound order while
 /// a bound is below the best exact distance plus `reach`, or on all of them), then the contact
-/// direction. Every pair's exact distance is left in `data` (see [`pairs_within`]); a pair
-/// within `reach` of the minimum is always among them, since its bound is below the best
-/// distance plus `reach` at every point of the search.
+/// direction. Every pair's exact distance is left in `data` (see [`pairs_within`]); when the
+/// bodies are separated, a pair within `reach` of the minimum is always among them, since its
+/// bound is below the best distance plus `reach` at every point of the search. In contact the
+/// hierarchical search stops computing pairs after the first touching one (the step does not
+/// blend in contact), so the pairs left differ between the modes there.
 pub fn fine_stage(model: &Model, data: &mut Data, mode: DistanceMode, reach: f64) -> Separation {
     let n = model.pair_count();
     data.pair_distance.fill(f64::INFINITY);
