@@ -28,9 +28,14 @@ libfuzzer_sys::fuzz_target!(|data: &[u8]| {
             let (text, other) = rest.split_at(split);
             let other = other.get(1..).unwrap_or(&[]);
             if let Ok(text) = std::str::from_utf8(text) {
-                let _ = cell::load_str_with(text, Path::new("/fuzz"), file, &mut |_, max| {
+                let spec = cell::load_str_with(text, Path::new("/fuzz"), file, &mut |_, max| {
                     Ok(other[..other.len().min(max as usize + 1)].to_vec())
                 });
+                // What a cell that reads builds: the model (coarse fits, pairs) must be built
+                // or refused, never panic.
+                if let Ok(spec) = spec {
+                    let _ = dual_arm_guard::guard::Model::from_cell(&spec);
+                }
             }
         }
     }

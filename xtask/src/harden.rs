@@ -12,9 +12,14 @@ use std::path::PathBuf;
 use std::process::Command;
 
 /// Every fuzz target in `fuzz/fuzz_targets/`.
-const TARGETS: [&str; 3] = ["polytope_distance", "guard_step", "fmi_sequence"];
+const TARGETS: [&str; 4] = [
+    "polytope_distance",
+    "guard_step",
+    "fmi_sequence",
+    "cell_parsers",
+];
 
-/// Seconds per target of the smoke run inside `cargo xtask test` (3 targets: 45 s in all).
+/// Seconds per target of the smoke run inside `cargo xtask test` (4 targets: 60 s in all).
 const SMOKE_SECONDS: u64 = 15;
 
 /// Default seconds per target of `cargo xtask fuzz`.
