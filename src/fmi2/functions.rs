@@ -10,8 +10,11 @@ use super::instance::{Instance, Refusal, Snapshot};
 use super::logging::{send, Cat, Logger};
 use super::state_machine::{Call, Phase};
 use super::types::*;
-use super::variables::guid;
+use super::resources::load_cell;
+use super::variables::{guid, Table};
+use crate::cell::CellSpec;
 use std::any::Any;
+use std::sync::Arc;
 use std::ffi::{c_char, CStr};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
@@ -146,7 +149,8 @@ pub extern "C" fn fmi2GetVersion() -> *const c_char {
     VERSION.as_ptr()
 }
 
-/// Checks the arguments of `fmi2Instantiate` and builds the instance.
+/// Checks the arguments of `fmi2Instantiate` and builds the instance: of the PUMA FMU for
+/// its GUID, else of the cell in the resources, whose table must have the GUID given.
 ///
 /// # Safety
 /// Pointers as `fmi2Instantiate` requires.
@@ -154,6 +158,7 @@ unsafe fn instantiate(
     instance_name: fmi2String,
     fmu_type: fmi2Type,
     fmu_guid: fmi2String,
+    resource_location: fmi2String,
     functions: *const fmi2CallbackFunctions,
     logging_on: fmi2Boolean,
 ) -> Result<Box<Instance>, String> {
@@ -187,26 +192,66 @@ unsafe fn instantiate(
         return Err(fail(&name, "fmi2Instantiate: fmuGUID is NULL".into()));
     }
     // SAFETY: non-null NUL-terminated string by the standard.
-    let given = unsafe { CStr::from_ptr(fmu_guid) }.to_string_lossy();
-    if given != guid() {
-        return Err(fail(
-            &name,
-            format!(
-                "fmi2Instantiate: fmuGUID = {given} does not match this binary's {}: the \
-                 modelDescription.xml belongs to another build",
-                guid()
-            ),
-        ));
-    }
-    let inst = Instance::new(Logger::new(callbacks, name, logging_on != FMI2_FALSE));
+    let given = unsafe { CStr::from_ptr(fmu_guid) }.to_string_lossy().into_owned();
+    let log = Logger::new(callbacks, name.clone(), logging_on != FMI2_FALSE);
+    let inst = if given == guid() {
+        Instance::new(log)
+    } else {
+        let location = if resource_location.is_null() {
+            None
+        } else {
+            // SAFETY: non-null NUL-terminated string by the standard.
+            Some(unsafe { CStr::from_ptr(resource_location) }.to_string_lossy())
+        };
+        let cell = location
+            .as_deref()
+            .ok_or_else(|| "fmuResourceLocation is NULL".to_string())
+            .and_then(load_cell)
+            .map_err(|why| {
+                fail(
+                    &name,
+                    format!(
+                        "fmi2Instantiate: fmuGUID = {given} is not the PUMA cell's ({}) and the \
+                         cell in the resources cannot be read: {why}",
+                        guid()
+                    ),
+                )
+            })?;
+        cell_instance(log, cell, &given).map_err(|why| fail(&name, why))?
+    };
     trace(&inst, || {
         format!("fmi2Instantiate(loggingOn = {logging_on})")
     });
     Ok(Box::new(inst))
 }
 
+/// An instance of the FMU of `cell` if its table's GUID is `given`; the model's warnings are
+/// logged under `logEvents`.
+pub(crate) fn cell_instance(log: Logger, cell: CellSpec, given: &str) -> Result<Instance, String> {
+    let table = Table::for_cell(&cell).map_err(|e| format!("fmi2Instantiate: {e}"))?;
+    if table.guid() != given {
+        return Err(format!(
+            "fmi2Instantiate: fmuGUID = {given} does not match the GUID {} of the variable table \
+             built from the cell '{}' in the resources: the modelDescription.xml belongs to \
+             another build or cell",
+            table.guid(),
+            cell.name
+        ));
+    }
+    if log.wants(fmi2Status::fmi2OK, Cat::Events) {
+        if let Ok(model) = crate::guard::Model::from_cell(&cell) {
+            for w in model.warnings() {
+                log.log(fmi2Status::fmi2OK, Cat::Events, &format!("cell '{}': {w}", cell.name));
+            }
+        }
+    }
+    Ok(Instance::for_cell(log, Arc::new(table), Arc::new(cell)))
+}
+
 /// `fmi2Instantiate`: NULL (with a log line when a logger is given) for a NULL callback
-/// structure, an empty name, model exchange, or a GUID of another variable table.
+/// structure, an empty name, model exchange, or a GUID that is neither the PUMA table's nor
+/// that of the table built from the cell in `fmuResourceLocation` (whose loader errors are
+/// logged).
 ///
 /// # Safety
 /// String arguments are NULL or NUL-terminated; `functions` is NULL or a valid structure.
@@ -215,13 +260,20 @@ pub unsafe extern "C" fn fmi2Instantiate(
     instanceName: fmi2String,
     fmuType: fmi2Type,
     fmuGUID: fmi2String,
-    _fmuResourceLocation: fmi2String,
+    fmuResourceLocation: fmi2String,
     functions: *const fmi2CallbackFunctions,
     _visible: fmi2Boolean,
     loggingOn: fmi2Boolean,
 ) -> fmi2Component {
     let made = catch_unwind(|| unsafe {
-        instantiate(instanceName, fmuType, fmuGUID, functions, loggingOn)
+        instantiate(
+            instanceName,
+            fmuType,
+            fmuGUID,
+            fmuResourceLocation,
+            functions,
+            loggingOn,
+        )
     });
     match made {
         Ok(Ok(inst)) => Box::into_raw(inst) as fmi2Component,
@@ -589,9 +641,9 @@ pub unsafe extern "C" fn fmi2GetFMUstate(
 pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
     const F: &str = "fmi2SetFMUstate";
     with_instance(c, F, Call::FmuState, |inst| {
-        let snap = *unsafe { snapshot_ref(FMUstate, F) }?;
+        let snap = unsafe { snapshot_ref(FMUstate, F) }?;
         trace(inst, || F.to_string());
-        inst.restore(&snap).map(ok)
+        inst.restore(snap).map(ok)
     })
 }
 
@@ -635,13 +687,13 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     size: *mut usize,
 ) -> fmi2Status {
     const F: &str = "fmi2SerializedFMUstateSize";
-    with_instance(c, F, Call::FmuState, |_| {
+    with_instance(c, F, Call::FmuState, |inst| {
         unsafe { snapshot_ref(FMUstate, F) }?;
         if size.is_null() {
             return Err(Refusal::error(format!("{F}: size is NULL")));
         }
         // SAFETY: non-null and writable by the master's contract.
-        unsafe { *size = Instance::SERIAL_SIZE };
+        unsafe { *size = inst.serial_size() };
         Ok(fmi2Status::fmi2OK)
     })
 }
@@ -660,15 +712,16 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
     const F: &str = "fmi2SerializeFMUstate";
     with_instance(c, F, Call::FmuState, |_| {
         let snap = unsafe { snapshot_ref(FMUstate, F) }?;
-        if size != Instance::SERIAL_SIZE {
+        let bytes = Instance::serialize(snap);
+        if size != bytes.len() {
             return Err(Refusal::error(format!(
                 "{F}: size = {size} but the serialized state has {} bytes \
                  (fmi2SerializedFMUstateSize)",
-                Instance::SERIAL_SIZE
+                bytes.len()
             )));
         }
         let out = unsafe { slice_mut(serializedState as *mut u8, size, F, "serializedState") }?;
-        out.copy_from_slice(&Instance::serialize(snap));
+        out.copy_from_slice(&bytes);
         Ok(fmi2Status::fmi2OK)
     })
 }
@@ -685,12 +738,12 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
     const F: &str = "fmi2DeSerializeFMUstate";
-    with_instance(c, F, Call::FmuState, |_| {
+    with_instance(c, F, Call::FmuState, |inst| {
         if FMUstate.is_null() {
             return Err(Refusal::error(format!("{F}: FMUstate is NULL")));
         }
         let bytes = unsafe { slice(serializedState as *const u8, size, F, "serializedState") }?;
-        let snap = Instance::deserialize(bytes)?;
+        let snap = inst.deserialize(bytes)?;
         // SAFETY: non-null by the check above.
         let slot = unsafe { &mut *FMUstate };
         if slot.is_null() {

@@ -1,14 +1,15 @@
-//! One FMU instance: the variable values, the guard's model and workspace, the FMI state and
-//! FMU-state snapshots. Speaks safe Rust; [`super::functions`] turns C calls into these
+//! One FMU instance: the variable values (sized by its table: the PUMA's or a cell's), the
+//! guard's model and workspace, the FMI state and FMU-state snapshots. Speaks safe Rust; [`super::functions`] turns C calls into these
 //! methods and their [`Refusal`]s into statuses and log lines.
 
 use super::logging::{Cat, Logger};
 use super::state_machine::Phase;
 use super::types::fmi2Status;
-use super::variables::{
-    lookup, name_of, Causality, Kind, Role, Signal, DEFAULT_CONFIG, SIGNALS, VARIABLE_COUNT,
-};
+use super::variables::{Causality, Kind, Role, Signal, Table, CELL_BASE_ROLES, DEFAULT_CONFIG};
+use crate::cell::CellSpec;
 use crate::guard::{self, Data, DistanceMode, GuardConfig, ImpedanceState, Model, Output};
+use crate::robot::chain::Pose;
+use std::sync::Arc;
 
 /// Why a call was not carried out: the status to return and the message to log.
 #[derive(Debug, Clone, PartialEq)]
@@ -38,60 +39,94 @@ impl Refusal {
 }
 
 /// The value of every variable, indexed by value reference; only the array of a variable's
-/// [`Kind`] is meaningful for it. Plain data, so a snapshot is a copy.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// [`Kind`] is meaningful for it. Sized from its [`Table`] once, so a sample never allocates.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Values {
+    table: Arc<Table>,
     /// Real variables.
-    pub real: [f64; VARIABLE_COUNT],
+    pub real: Vec<f64>,
     /// Integer variables.
-    pub integer: [i32; VARIABLE_COUNT],
+    pub integer: Vec<i32>,
     /// Boolean variables.
-    pub boolean: [bool; VARIABLE_COUNT],
+    pub boolean: Vec<bool>,
 }
 
 impl Values {
-    /// Start values from the table; outputs 0 / false until first computed.
+    /// The PUMA table's start values; outputs 0 / false until first computed.
     pub fn start() -> Self {
+        Self::start_of(Table::puma())
+    }
+
+    /// Start values of `table`; outputs 0 / false until first computed.
+    pub fn start_of(table: Arc<Table>) -> Self {
+        let n = table.variable_count();
         let mut v = Self {
-            real: [0.0; VARIABLE_COUNT],
-            integer: [0; VARIABLE_COUNT],
-            boolean: [false; VARIABLE_COUNT],
+            real: vec![0.0; n],
+            integer: vec![0; n],
+            boolean: vec![false; n],
+            table,
         };
-        for s in &SIGNALS {
-            let start = s.start.unwrap_or(0.0);
-            for vr in s.vr as usize..(s.vr + s.len) as usize {
-                match s.kind {
-                    Kind::Real => v.real[vr] = start,
-                    Kind::Integer => v.integer[vr] = start as i32,
-                    Kind::Boolean => v.boolean[vr] = start != 0.0,
-                }
-            }
-        }
+        v.restart();
         v
     }
 
-    fn signal(role: Role) -> &'static Signal {
-        SIGNALS
-            .iter()
-            .find(|s| s.role == role)
-            .expect("every role has a signal in the table")
+    /// Every variable back to its start value.
+    fn restart(&mut self) {
+        for s in self.table.signals() {
+            let start = s.start.unwrap_or(0.0);
+            for vr in s.vr as usize..(s.vr + s.len) as usize {
+                match s.kind {
+                    Kind::Real => self.real[vr] = start,
+                    Kind::Integer => self.integer[vr] = start as i32,
+                    Kind::Boolean => self.boolean[vr] = start != 0.0,
+                }
+            }
+        }
     }
 
-    fn reals(&self, role: Role) -> &[f64] {
-        let s = Self::signal(role);
-        &self.real[s.vr as usize..(s.vr + s.len) as usize]
+    /// The table these values belong to.
+    pub fn table(&self) -> &Arc<Table> {
+        &self.table
+    }
+
+    /// The first VR of `role`'s signal. Every role the instance reads or writes is in both
+    /// kinds of table except the base roles, which go through [`Values::real_of`].
+    fn vr(&self, role: Role) -> usize {
+        self.table.range(role).map_or(usize::MAX, |r| r.start)
     }
 
     fn real(&self, role: Role) -> f64 {
-        self.real[Self::signal(role).vr as usize]
+        self.real_of(role).unwrap_or(0.0)
+    }
+
+    fn real_of(&self, role: Role) -> Option<f64> {
+        self.real.get(self.table.range(role)?.start).copied()
     }
 
     fn set_reals(&mut self, role: Role, v: &[f64]) {
-        let s = Self::signal(role);
-        self.real[s.vr as usize..(s.vr + s.len) as usize].copy_from_slice(v);
+        if let Some(r) = self.table.range(role) {
+            if let Some(dst) = self.real.get_mut(r) {
+                dst.copy_from_slice(v);
+            }
+        }
     }
 
-    /// The guard configuration the parameters describe (everything else at the defaults).
+    fn set_integer(&mut self, role: Role, x: i32) {
+        let vr = self.vr(role);
+        if let Some(dst) = self.integer.get_mut(vr) {
+            *dst = x;
+        }
+    }
+
+    fn set_flag(&mut self, role: Role, x: bool) {
+        let vr = self.vr(role);
+        if let Some(dst) = self.boolean.get_mut(vr) {
+            *dst = x;
+        }
+    }
+
+    /// The guard configuration the parameters describe (everything else at the defaults; for
+    /// a cell, `base1`/`base2` are unused: see [`Values::bases`]).
     pub fn config(&self) -> GuardConfig {
         let mut c = DEFAULT_CONFIG;
         c.gains.k1 = self.real(Role::K1);
@@ -101,41 +136,95 @@ impl Values {
         c.force_cap = self.real(Role::ForceCap);
         c.ddf_time_constant = self.real(Role::DdfTimeConstant);
         c.mass_ratio_limit = self.real(Role::MassRatioLimit);
-        c.base2.position = [
-            self.real(Role::Base2X),
-            self.real(Role::Base2Y),
-            self.real(Role::Base2Z),
-        ];
-        c.base2.yaw = self.real(Role::Base2Yaw);
-        c.mode = match self.integer[Self::signal(Role::DistanceMode).vr as usize] {
-            1 => DistanceMode::AllPairs,
+        if !self.table.is_cell() {
+            c.base2.position = [
+                self.real(Role::Base2X),
+                self.real(Role::Base2Y),
+                self.real(Role::Base2Z),
+            ];
+            c.base2.yaw = self.real(Role::Base2Yaw);
+        }
+        c.mode = match self.integer.get(self.vr(Role::DistanceMode)) {
+            Some(1) => DistanceMode::AllPairs,
             _ => DistanceMode::Hierarchical,
         };
         c
     }
 
+    /// A cell's arm bases from the base parameters. A base whose six parameters are still at
+    /// their start values is the cell's own pose, bit for bit (the start values are that
+    /// pose's `xyz rpy`, which need not reproduce its rotation to the last bit), so an FMU run
+    /// with the defaults equals the Rust API's `Model::from_cell`.
+    pub fn bases(&self, spec: &CellSpec) -> [Pose; 2] {
+        std::array::from_fn(|a| {
+            let mut p = [0.0; 6];
+            let mut at_start = true;
+            for (x, role) in p.iter_mut().zip(CELL_BASE_ROLES[a]) {
+                *x = self.real(role);
+                let start = self
+                    .table
+                    .range(role)
+                    .and_then(|r| self.table.signals().iter().find(|s| s.vr as usize == r.start))
+                    .and_then(|s| s.start);
+                at_start &= start.map(f64::to_bits) == Some(x.to_bits());
+            }
+            if at_start {
+                spec.arms[a].base
+            } else {
+                Pose::from_xyz_rpy([p[0], p[1], p[2]], [p[3], p[4], p[5]])
+            }
+        })
+    }
+
+    /// The inputs and the torque outputs as slices (q1, dq1, q2, dq2, dtau1, dtau2): the table
+    /// puts the inputs below the torques, so they split without copying.
+    fn step_slices(&mut self) -> Option<StepSlices<'_>> {
+        let t = &self.table;
+        let [q1, dq1, q2, dq2, t1, t2] = [
+            Role::Q1,
+            Role::Dq1,
+            Role::Q2,
+            Role::Dq2,
+            Role::Dtau1,
+            Role::Dtau2,
+        ]
+        .map(|r| t.range(r));
+        let (q1, dq1, q2, dq2, t1, t2) = (q1?, dq1?, q2?, dq2?, t1?, t2?);
+        let inputs_end = q1.end.max(dq1.end).max(q2.end).max(dq2.end);
+        if inputs_end > t1.start || t1.end > t2.start || t2.end > self.real.len() {
+            return None;
+        }
+        let (ins, rest) = self.real.split_at_mut(t1.start);
+        let (a, b) = rest.split_at_mut(t2.start - t1.start);
+        Some((
+            [&ins[q1], &ins[dq1], &ins[q2], &ins[dq2]],
+            &mut a[..t1.end - t1.start],
+            &mut b[..t2.end - t2.start],
+        ))
+    }
+
     fn write_outputs(&mut self, o: &Output) {
-        self.set_reals(Role::Dtau1, &o.dtau1);
-        self.set_reals(Role::Dtau2, &o.dtau2);
         self.set_reals(Role::Distance, &[o.distance]);
         self.set_reals(Role::P1, &o.p1);
         self.set_reals(Role::P2, &o.p2);
         self.set_reals(Role::Force, &[o.repulsion.force]);
         self.set_reals(Role::DampingScale, &[o.repulsion.damping_scale]);
         self.set_reals(Role::InertiaScale, &[o.repulsion.inertia_scale]);
-        self.integer[Self::signal(Role::BlendedPairs).vr as usize] = o.blended_pairs as i32;
-        self.integer[Self::signal(Role::Link1).vr as usize] = o.link1 as i32;
-        self.integer[Self::signal(Role::Link2).vr as usize] = o.link2 as i32;
-        self.integer[Self::signal(Role::GjkCalls).vr as usize] =
-            o.gjk_calls.min(i32::MAX as u32) as i32;
-        self.boolean[Self::signal(Role::Collision).vr as usize] = o.collision;
-        self.boolean[Self::signal(Role::LimitWarning).vr as usize] = o.limit_warning;
+        self.set_integer(Role::BlendedPairs, o.blended_pairs.min(i32::MAX as u32) as i32);
+        self.set_integer(Role::Link1, o.link1 as i32);
+        self.set_integer(Role::Link2, o.link2 as i32);
+        self.set_integer(Role::GjkCalls, o.gjk_calls.min(i32::MAX as u32) as i32);
+        self.set_flag(Role::Collision, o.collision);
+        self.set_flag(Role::LimitWarning, o.limit_warning);
     }
 
     fn flag(&self, role: Role) -> bool {
-        self.boolean[Self::signal(role).vr as usize]
+        self.boolean.get(self.vr(role)).copied().unwrap_or(false)
     }
 }
+
+/// Joint inputs (q1, dq1, q2, dq2) and the torque outputs of arm 1 and arm 2.
+type StepSlices<'a> = ([&'a [f64]; 4], &'a mut [f64], &'a mut [f64]);
 
 /// The guard's immutable model and workspace, built when initialization ends.
 struct Guard {
@@ -144,31 +233,42 @@ struct Guard {
 }
 
 impl Guard {
-    fn new(config: GuardConfig) -> Result<Self, Refusal> {
-        let model =
-            Model::new(config).map_err(|e| Refusal::error(format!("parameters rejected: {e}")))?;
+    /// The guard for the parameters in `v`: the PUMA cell, or `cell` with its bases.
+    fn new(v: &Values, cell: Option<&CellSpec>) -> Result<Self, Refusal> {
+        let config = v.config();
+        let model = match cell {
+            None => Model::new(config),
+            Some(spec) => Model::from_cell_with(spec, config, v.bases(spec)),
+        }
+        .map_err(|e| Refusal::error(format!("parameters rejected: {e}")))?;
         let data = Data::new(&model);
         Ok(Self { model, data })
     }
 
-    /// One guard step on the current inputs. With `commit` false the impedance memory is
-    /// restored afterwards: initialization shows the response to the start inputs without
-    /// counting it as a sample, so the first `fmi2DoStep` matches the Rust API's first step.
-    fn step(&mut self, v: &Values, dt: f64, commit: bool) -> Result<Output, Refusal> {
+    /// Whether this guard was built for the parameters in `v` (so it can be kept).
+    fn fits(&self, v: &Values, cell: Option<&CellSpec>) -> bool {
+        *self.model.config() == v.config()
+            && cell.map_or(true, |spec| {
+                let b = v.bases(spec);
+                self.model.base_pose(0) == b[0] && self.model.base_pose(1) == b[1]
+            })
+    }
+
+    /// One guard step on the current inputs, writing the torques into `v`. With `commit`
+    /// false the impedance memory is restored afterwards: initialization shows the response to
+    /// the start inputs without counting it as a sample, so the first `fmi2DoStep` matches the
+    /// Rust API's first step.
+    fn step(&mut self, v: &mut Values, dt: f64, commit: bool) -> Result<Output, Refusal> {
         let kept = self.data.impedance;
-        let out = guard::step(
-            &self.model,
-            &mut self.data,
-            dt,
-            v.reals(Role::Q1),
-            v.reals(Role::Dq1),
-            v.reals(Role::Q2),
-            v.reals(Role::Dq2),
-        )
-        .map_err(|e| Refusal::error(format!("guard step refused: {e}")))?;
+        let ([q1, dq1, q2, dq2], t1, t2) = v
+            .step_slices()
+            .ok_or_else(|| Refusal::error("the variable table has no joint signals"))?;
+        let out = guard::step_into(&self.model, &mut self.data, dt, q1, dq1, q2, dq2, t1, t2)
+            .map_err(|e| Refusal::error(format!("guard step refused: {e}")))?;
         if !commit {
             self.data.impedance = kept;
         }
+        v.write_outputs(&out);
         Ok(out)
     }
 }
@@ -179,7 +279,7 @@ impl Guard {
 pub const INIT_DT: f64 = super::model_description::DEFAULT_EXPERIMENT.2;
 
 /// A saved FMU state (`fmi2FMUstate` points to one).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Snapshot {
     magic: u64,
     phase: Phase,
@@ -193,7 +293,8 @@ pub struct Snapshot {
 /// common cases (a freed or never-filled one) instead of being read as state.
 const SNAPSHOT_MAGIC: u64 = u64::from_le_bytes(*b"DAGfmu2s");
 
-/// Prefix of a serialized state (checks that the bytes came from this FMU and table).
+/// Prefix of a serialized state (checks that the bytes came from this FMU and table: the
+/// GUID that follows it names the table, so a state of another cell is refused).
 const SERIAL_MAGIC: &[u8; 8] = b"DAGFMU2\x01";
 
 /// One FMU instance.
@@ -205,22 +306,44 @@ pub struct Instance {
     /// Current communication point.
     pub time: f64,
     values: Values,
+    /// The cell read from the FMU's resources (`None` for the built-in PUMA cell).
+    cell: Option<Arc<CellSpec>>,
     guard: Option<Guard>,
     /// Inputs or parameters changed since the outputs were last computed in initialization.
     dirty: bool,
 }
 
 impl Instance {
-    /// A freshly instantiated instance.
+    /// A freshly instantiated instance of the PUMA FMU.
     pub fn new(log: Logger) -> Self {
         Self {
             log,
             phase: Phase::Instantiated,
             time: 0.0,
             values: Values::start(),
+            cell: None,
             guard: None,
             dirty: true,
         }
+    }
+
+    /// A freshly instantiated instance of the FMU of `cell`, whose table is `table`
+    /// ([`Table::for_cell`] of it).
+    pub fn for_cell(log: Logger, table: Arc<Table>, cell: Arc<CellSpec>) -> Self {
+        Self {
+            log,
+            phase: Phase::Instantiated,
+            time: 0.0,
+            values: Values::start_of(table),
+            cell: Some(cell),
+            guard: None,
+            dirty: true,
+        }
+    }
+
+    /// The instance's variable table.
+    pub fn table(&self) -> &Arc<Table> {
+        self.values.table()
     }
 
     /// The values, for reading in tests and the entry layer.
@@ -232,7 +355,7 @@ impl Instance {
     pub fn reset(&mut self) {
         self.phase = Phase::Instantiated;
         self.time = 0.0;
-        self.values = Values::start();
+        self.values.restart();
         self.guard = None;
         self.dirty = true;
     }
@@ -256,9 +379,13 @@ impl Instance {
 
     /// `fmi2ExitInitializationMode`: applies the parameters and computes the initial outputs.
     pub fn exit_initialization(&mut self) -> Result<(), Refusal> {
-        let mut g = Guard::new(self.values.config())?;
-        let out = g.step(&self.values, INIT_DT, false)?;
-        self.values.write_outputs(&out);
+        let cell = self.cell.as_deref();
+        let mut g = match self.guard.take() {
+            Some(g) if g.fits(&self.values, cell) => g,
+            _ => Guard::new(&self.values, cell)?,
+        };
+        g.data.impedance = ImpedanceState::default();
+        g.step(&mut self.values, INIT_DT, false)?;
         self.guard = Some(g);
         self.dirty = false;
         self.phase = Phase::StepComplete;
@@ -276,24 +403,34 @@ impl Instance {
         if self.phase != Phase::InitializationMode || !self.dirty {
             return Ok(());
         }
-        let out = Guard::new(self.values.config())?.step(&self.values, INIT_DT, false)?;
-        self.values.write_outputs(&out);
+        // Kept across reads while the parameters stay (a cell's model is costly to build);
+        // its impedance memory is never committed here, so it stays fresh.
+        let cell = self.cell.as_deref();
+        let mut g = match self.guard.take() {
+            Some(g) if g.fits(&self.values, cell) => g,
+            _ => Guard::new(&self.values, cell)?,
+        };
+        g.data.impedance = ImpedanceState::default();
+        let stepped = g.step(&mut self.values, INIT_DT, false);
+        self.guard = Some(g);
+        stepped?;
         self.dirty = false;
         Ok(())
     }
 
-    fn resolve(vr: u32, kind: Kind, function: &str) -> Result<(&'static Signal, usize), Refusal> {
-        let (s, _) = lookup(vr)
+    fn resolve(table: &Table, vr: u32, kind: Kind, function: &str) -> Result<Signal, Refusal> {
+        let (s, _) = table
+            .lookup(vr)
             .ok_or_else(|| Refusal::error(format!("{function}: unknown value reference {vr}")))?;
         if s.kind != kind {
             return Err(Refusal::error(format!(
                 "{function}: value reference {vr} is {} of type {}, not {}",
-                name_of(vr),
+                table.name_of(vr),
                 s.kind.name(),
                 kind.name()
             )));
         }
-        Ok((s, vr as usize))
+        Ok(*s)
     }
 
     /// Reads variables of `kind` into `out` through `read`; all-or-nothing.
@@ -306,7 +443,7 @@ impl Instance {
         read: impl Fn(&Values, usize) -> T,
     ) -> Result<(), Refusal> {
         for &vr in vrs {
-            Self::resolve(vr, kind, function)?;
+            Self::resolve(self.values.table(), vr, kind, function)?;
         }
         self.refresh_initial_outputs()?;
         for (o, &vr) in out.iter_mut().zip(vrs) {
@@ -336,6 +473,7 @@ impl Instance {
 
     /// Whether the variable of `s` may be set now.
     fn check_settable(&self, s: &Signal, vr: u32, function: &str) -> Result<(), Refusal> {
+        let name_of = |vr| self.values.table().name_of(vr);
         match s.causality {
             Causality::Input => Ok(()),
             Causality::Output => Err(Refusal::error(format!(
@@ -357,13 +495,13 @@ impl Instance {
     pub fn set_real(&mut self, vrs: &[u32], vals: &[f64]) -> Result<(), Refusal> {
         const F: &str = "fmi2SetReal";
         for (&vr, &x) in vrs.iter().zip(vals) {
-            let (s, _) = Self::resolve(vr, Kind::Real, F)?;
-            self.check_settable(s, vr, F)?;
+            let s = Self::resolve(self.values.table(), vr, Kind::Real, F)?;
+            self.check_settable(&s, vr, F)?;
             if !x.is_finite() {
                 return Err(Refusal::error(format!(
                     "{F}: {} (value reference {vr}) = {x} is not a finite number; nothing was set \
                      and the outputs keep their last values",
-                    name_of(vr)
+                    self.values.table().name_of(vr)
                 )));
             }
         }
@@ -378,13 +516,13 @@ impl Instance {
     pub fn set_integer(&mut self, vrs: &[u32], vals: &[i32]) -> Result<(), Refusal> {
         const F: &str = "fmi2SetInteger";
         for (&vr, &x) in vrs.iter().zip(vals) {
-            let (s, _) = Self::resolve(vr, Kind::Integer, F)?;
-            self.check_settable(s, vr, F)?;
+            let s = Self::resolve(self.values.table(), vr, Kind::Integer, F)?;
+            self.check_settable(&s, vr, F)?;
             let x = f64::from(x);
             if s.min.is_some_and(|m| x < m) || s.max.is_some_and(|m| x > m) {
                 return Err(Refusal::error(format!(
                     "{F}: {} (value reference {vr}) = {x} is outside [{}, {}]",
-                    name_of(vr),
+                    self.values.table().name_of(vr),
                     s.min.unwrap_or(f64::NEG_INFINITY),
                     s.max.unwrap_or(f64::INFINITY)
                 )));
@@ -401,8 +539,8 @@ impl Instance {
     pub fn set_boolean(&mut self, vrs: &[u32]) -> Result<(), Refusal> {
         const F: &str = "fmi2SetBoolean";
         for &vr in vrs {
-            let (s, _) = Self::resolve(vr, Kind::Boolean, F)?;
-            self.check_settable(s, vr, F)?;
+            let s = Self::resolve(self.values.table(), vr, Kind::Boolean, F)?;
+            self.check_settable(&s, vr, F)?;
         }
         Ok(())
     }
@@ -426,12 +564,11 @@ impl Instance {
             .guard
             .as_mut()
             .ok_or_else(|| Refusal::error("fmi2DoStep: no guard (initialization not completed)"))?;
-        let out = g.step(&self.values, h, true)?;
         let (was_colliding, was_limit) = (
             self.values.flag(Role::Collision),
             self.values.flag(Role::LimitWarning),
         );
-        self.values.write_outputs(&out);
+        let out = g.step(&mut self.values, h, true)?;
         self.time = t + h;
         // Formatting allocates: only build event messages somebody will receive.
         let events = self.log.wants(fmi2Status::fmi2OK, Cat::Events);
@@ -457,7 +594,7 @@ impl Instance {
                 Cat::Events,
                 &format!(
                     "t = {t}: joints {what} their limits (arm 1 mask {:#08b}, arm 2 mask {:#08b})",
-                    out.limit_mask1, out.limit_mask2
+                    out.limit_bits1, out.limit_bits2
                 ),
             );
         }
@@ -470,7 +607,7 @@ impl Instance {
             magic: SNAPSHOT_MAGIC,
             phase: self.phase,
             time: self.time,
-            values: self.values,
+            values: self.values.clone(),
             impedance: self
                 .guard
                 .as_ref()
@@ -490,14 +627,22 @@ impl Instance {
     }
 
     /// `fmi2SetFMUstate`: the instance as it was when `s` was taken, state-machine state
-    /// included (the guard is rebuilt if `s` holds other parameters).
+    /// included (the guard is rebuilt if `s` holds other parameters). A state of another FMU
+    /// (another table) is refused.
     pub fn restore(&mut self, s: &Snapshot) -> Result<(), Refusal> {
+        if s.values.table().guid() != self.table().guid() {
+            return Err(Refusal::error(format!(
+                "fmi2SetFMUstate: the state belongs to the FMU with GUID {}, not this one ({})",
+                s.values.table().guid(),
+                self.table().guid()
+            )));
+        }
         let initialized = !matches!(s.phase, Phase::Instantiated | Phase::InitializationMode);
+        let cell = self.cell.as_deref();
         let guard = if initialized {
-            let config = s.values.config();
             let mut g = match self.guard.take() {
-                Some(g) if *g.model.config() == config => g,
-                _ => Guard::new(config)?,
+                Some(g) if g.fits(&s.values, cell) => g,
+                _ => Guard::new(&s.values, cell)?,
             };
             g.data.impedance = s.impedance;
             Some(g)
@@ -507,25 +652,25 @@ impl Instance {
         self.guard = guard;
         self.phase = s.phase;
         self.time = s.time;
-        self.values = s.values;
+        // Same table, so same lengths: copies in place.
+        self.values.real.copy_from_slice(&s.values.real);
+        self.values.integer.copy_from_slice(&s.values.integer);
+        self.values.boolean.copy_from_slice(&s.values.boolean);
         self.dirty = s.dirty;
         Ok(())
     }
 
-    /// Size of [`Instance::serialize`]'s bytes.
-    pub const SERIAL_SIZE: usize = SERIAL_MAGIC.len()
-        + GUID_LEN
-        + 2
-        + 8
-        + 1
-        + VARIABLE_COUNT * (8 + 4 + 1)
-        + ImpedanceState::BYTES;
+    /// Size of [`Instance::serialize`]'s bytes for this instance's table.
+    pub fn serial_size(&self) -> usize {
+        serial_size(self.table())
+    }
 
     /// `fmi2SerializeFMUstate`: a portable little-endian encoding of `s`.
     pub fn serialize(s: &Snapshot) -> Vec<u8> {
-        let mut b = Vec::with_capacity(Self::SERIAL_SIZE);
+        let size = serial_size(s.values.table());
+        let mut b = Vec::with_capacity(size);
         b.extend_from_slice(SERIAL_MAGIC);
-        b.extend_from_slice(guid_bytes().as_slice());
+        b.extend_from_slice(&guid_bytes(s.values.table()));
         b.extend_from_slice(&s.phase.bit().to_le_bytes());
         b.extend_from_slice(&s.time.to_le_bytes());
         b.push(s.dirty as u8);
@@ -537,35 +682,38 @@ impl Instance {
         }
         b.extend(s.values.boolean.iter().map(|&x| x as u8));
         b.extend_from_slice(&s.impedance.to_bytes());
-        debug_assert_eq!(b.len(), Self::SERIAL_SIZE);
+        debug_assert_eq!(b.len(), size);
         b
     }
 
     /// `fmi2DeSerializeFMUstate`: decodes [`Instance::serialize`], refusing bytes of another
-    /// size, FMU or variable table, and values no instance could hold.
-    pub fn deserialize(b: &[u8]) -> Result<Snapshot, Refusal> {
+    /// FMU or variable table (header and GUID, checked first), of another size, and values no
+    /// instance could hold.
+    pub fn deserialize(&self, b: &[u8]) -> Result<Snapshot, Refusal> {
         const F: &str = "fmi2DeSerializeFMUstate";
-        if b.len() != Self::SERIAL_SIZE {
-            return Err(Refusal::error(format!(
-                "{F}: size = {} but a serialized state of this FMU has {} bytes",
-                b.len(),
-                Self::SERIAL_SIZE
-            )));
-        }
-        let (head, rest) = b.split_at(SERIAL_MAGIC.len() + GUID_LEN);
-        if head[..SERIAL_MAGIC.len()] != SERIAL_MAGIC[..]
-            || head[SERIAL_MAGIC.len()..] != guid_bytes()[..]
+        let table = self.table();
+        let head_len = SERIAL_MAGIC.len() + GUID_LEN;
+        if b.len() >= head_len
+            && (b[..SERIAL_MAGIC.len()] != SERIAL_MAGIC[..]
+                || b[SERIAL_MAGIC.len()..head_len] != guid_bytes(table)[..])
         {
             return Err(Refusal::error(format!(
                 "{F}: the bytes are not a state of this FMU (wrong header or GUID)"
             )));
         }
-        let mut r = Reader(rest);
+        let size = serial_size(table);
+        if b.len() != size {
+            return Err(Refusal::error(format!(
+                "{F}: size = {} but a serialized state of this FMU has {size} bytes",
+                b.len(),
+            )));
+        }
+        let mut r = Reader(&b[head_len..]);
         let phase = Phase::from_bit(u16::from_le_bytes(r.take()))
             .ok_or_else(|| Refusal::error(format!("{F}: invalid state-machine state")))?;
         let time = f64::from_le_bytes(r.take());
         let dirty = r.take::<1>()[0];
-        let mut values = Values::start();
+        let mut values = Values::start_of(table.clone());
         for x in &mut values.real {
             *x = f64::from_le_bytes(r.take());
         }
@@ -598,10 +746,18 @@ impl Instance {
 
 const GUID_LEN: usize = 38;
 
-fn guid_bytes() -> [u8; GUID_LEN] {
-    let g = super::variables::guid();
+/// Bytes of a serialized state of `table`'s FMU: header, GUID, state-machine state, time,
+/// dirty flag, every variable's value of each type, impedance memory.
+fn serial_size(table: &Table) -> usize {
+    SERIAL_MAGIC.len() + GUID_LEN + 2 + 8 + 1 + table.variable_count() * (8 + 4 + 1)
+        + ImpedanceState::BYTES
+}
+
+fn guid_bytes(table: &Table) -> [u8; GUID_LEN] {
     let mut b = [0u8; GUID_LEN];
-    b.copy_from_slice(&g.as_bytes()[..GUID_LEN]);
+    for (d, s) in b.iter_mut().zip(table.guid().bytes()) {
+        *d = s;
+    }
     b
 }
 

@@ -10,10 +10,14 @@
 //! * [`functions`]: the 34 exported `fmi2*` functions, each through one checking wrapper
 //!   (state machine, NULL checks, panics caught, refusals logged, status escalation);
 //! * [`instance`]: one instance's values, guard model and workspace, and FMU-state snapshots;
+//! * [`resources`]: a cell FMU's `resources/` (the cell file and what it reads): packing and
+//!   reading back from `fmuResourceLocation`;
 //! * [`logging`]: the log categories and the master's logger callback;
 //! * [`types`]: the FMI 2.0 C types.
 //!
-//! `cargo fmu` packages the release cdylib as `fmu/DualArmGuard.fmu`.
+//! `cargo fmu` packages the release cdylib as `fmu/DualArmGuard.fmu` (the built-in PUMA 560
+//! cell); `cargo fmu --cell CELL.toml` packages the same binary as `fmu/<cell name>.fmu`, with
+//! the cell in its resources and a variable table built from it.
 //!
 #![doc = include_str!("conventions.md")]
 
@@ -21,6 +25,7 @@ pub mod functions;
 pub mod instance;
 pub mod logging;
 pub mod model_description;
+pub mod resources;
 pub mod state_machine;
 pub mod types;
 pub mod variables;

@@ -1,12 +1,22 @@
 //! The FMU's variable table: the single source of the value references, of
 //! `modelDescription.xml` and of the documentation page.
 //!
+//! [`SIGNALS`] is the built-in PUMA 560 cell's table. A cell's table ([`Table::for_cell`]) is
+//! derived from it: the joint signals sized to the cell's arms, the PUMA's yaw-only base of arm
+//! 2 replaced by full `x, y, z, roll, pitch, yaw` bases of both arms, and the start values
+//! taken from the cell. The XML writer and the FMU instance both read a [`Table`], so the cell
+//! FMU's `modelDescription.xml` and the binary that checks it come from the same function.
+//!
 //! The table lists *signals*; a signal of length 6 (joints) or 3 (points) stands for that many
 //! scalar FMI variables named `signal[1]`, `signal[2]`, … (structured naming), with consecutive
 //! value references starting at the signal's `vr`. Value references are unique across types
 //! (a Real and an Integer never share one), so a VR alone names a variable.
 
-use crate::guard::GuardConfig;
+use crate::cell::CellSpec;
+use crate::guard::{DistanceMode, GuardConfig, Model};
+use crate::robot::chain::{Chain, JointKind, Pose};
+use crate::Mat3;
+use std::sync::{Arc, OnceLock};
 
 /// FMI base type of a variable.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -116,6 +126,35 @@ pub enum Role {
     InertiaScale,
     /// Link pairs sharing the force.
     BlendedPairs,
+    /// Arm 1 base x (cells).
+    Base1X,
+    /// Arm 1 base y (cells).
+    Base1Y,
+    /// Arm 1 base z (cells).
+    Base1Z,
+    /// Arm 1 base roll (cells).
+    Base1Roll,
+    /// Arm 1 base pitch (cells).
+    Base1Pitch,
+    /// Arm 1 base yaw (cells).
+    Base1Yaw,
+    /// Arm 2 base roll (cells).
+    Base2Roll,
+    /// Arm 2 base pitch (cells).
+    Base2Pitch,
+}
+
+/// Number of [`Role`]s (the size of a table's role index).
+pub const ROLE_COUNT: usize = Role::Base2Pitch as usize + 1;
+
+impl Role {
+    /// The arm (0 or 1) a joint signal belongs to.
+    pub const fn arm(self) -> usize {
+        match self {
+            Role::Q2 | Role::Dq2 | Role::Dtau2 => 1,
+            _ => 0,
+        }
+    }
 }
 
 /// How the elements of a vector signal are labelled in descriptions.
@@ -123,7 +162,7 @@ pub enum Role {
 pub enum Index {
     /// A scalar.
     None,
-    /// Joints 1..6.
+    /// Joints 1..n of the signal's arm.
     Joint,
     /// World x, y, z.
     Axis,
@@ -136,7 +175,7 @@ pub struct Signal {
     pub name: &'static str,
     /// Value reference of the first element.
     pub vr: u32,
-    /// Number of scalar variables (1, 3 or 6).
+    /// Number of scalar variables (1, 3, or the arm's joint count).
     pub len: u32,
     /// How the elements are labelled.
     pub index: Index,
@@ -477,9 +516,10 @@ pub const VARIABLE_COUNT: usize = {
     (last.vr + last.len) as usize
 };
 
-/// Units used by the table, with their exponents of the SI base units kg, m, s and of rad,
-/// for `UnitDefinitions`.
-pub const UNITS: [(&str, [i32; 4]); 9] = [
+/// Units a table may use, with their exponents of the SI base units kg, m, s and of rad, for
+/// `UnitDefinitions` (which lists those the table uses, in this order). The last one is only
+/// used by cells with prismatic joints (whose angles, rates and torques are m, m/s and N).
+pub const UNITS: [(&str, [i32; 4]); 10] = [
     ("rad", [0, 0, 0, 1]),
     ("s", [0, 0, 1, 0]),
     ("rad/s", [0, 0, -1, 1]),
@@ -489,13 +529,14 @@ pub const UNITS: [(&str, [i32; 4]); 9] = [
     ("m", [0, 1, 0, 0]),
     ("N", [1, 1, -2, 0]),
     ("1", [0, 0, 0, 0]),
+    ("m/s", [0, 1, -1, 0]),
 ];
 
 /// One scalar FMI variable, expanded from its signal.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Variable {
     /// Its signal.
-    pub signal: &'static Signal,
+    pub signal: Signal,
     /// Element index (0-based) within the signal.
     pub element: usize,
     /// Value reference.
@@ -504,34 +545,13 @@ pub struct Variable {
     pub name: String,
     /// Full description.
     pub description: String,
+    /// Unit: the signal's, except for a cell's prismatic joints (m, m/s, N).
+    pub unit: Option<&'static str>,
 }
 
-/// All scalar variables in VR order.
+/// All scalar variables of the PUMA table in VR order.
 pub fn variables() -> Vec<Variable> {
-    let mut out = Vec::with_capacity(VARIABLE_COUNT);
-    for s in signals() {
-        for e in 0..s.len as usize {
-            let (name, description) = match s.index {
-                Index::None => (s.name.to_string(), s.description.to_string()),
-                Index::Joint => (
-                    format!("{}[{}]", s.name, e + 1),
-                    format!("{}, joint {}", s.description, e + 1),
-                ),
-                Index::Axis => (
-                    format!("{}[{}]", s.name, e + 1),
-                    format!("{}, {}", s.description, ["x", "y", "z"][e]),
-                ),
-            };
-            out.push(Variable {
-                signal: s,
-                element: e,
-                vr: s.vr + e as u32,
-                name,
-                description,
-            });
-        }
-    }
-    out
+    Table::puma().variables().to_vec()
 }
 
 /// The signal and element a VR belongs to, or `None` for an unknown VR.
@@ -577,12 +597,17 @@ pub fn guid() -> &'static str {
     GUID.get_or_init(|| guid_of(&SIGNALS))
 }
 
-/// The GUID of any table (so a test can show that changing a row changes it).
+/// The GUID of any PUMA-shaped table (so a test can show that changing a row changes it).
 pub fn guid_of(table: &[Signal]) -> String {
     let mut canon = String::from("DualArmGuard;fmi2;");
+    canon_signals(&mut canon, table);
+    guid_of_text(&canon)
+}
+
+fn canon_signals(canon: &mut String, table: &[Signal]) {
     for s in table {
         let num = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{:016x}", x.to_bits()));
-        canon += &format!(
+        *canon += &format!(
             "{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{};",
             s.name,
             s.description,
@@ -601,6 +626,10 @@ pub fn guid_of(table: &[Signal]) -> String {
             num(s.max),
         );
     }
+}
+
+/// A UUID-shaped GUID hashing `canon`.
+fn guid_of_text(canon: &str) -> String {
     // Two FNV-1a 64-bit hashes with different offsets give the 128 bits of a UUID-shaped GUID.
     let fnv = |offset: u64| {
         canon.bytes().fold(offset, |h, b| {
@@ -616,4 +645,441 @@ pub fn guid_of(table: &[Signal]) -> String {
         b >> 48,
         b & 0xffff_ffff_ffff
     )
+}
+
+/// The base parameters of a cell's FMU, replacing the PUMA table's yaw-only `arm2.base.*`
+/// (start values from the cell).
+const CELL_BASES: [Signal; 12] = {
+    const M: Signal = Signal {
+        unit: Some("m"),
+        start: Some(0.0),
+        ..PARAMETER
+    };
+    const R: Signal = Signal {
+        unit: Some("rad"),
+        ..M
+    };
+    [
+        Signal {
+            name: "arm1.base.x",
+            role: Role::Base1X,
+            description: "Arm 1 base position x, world frame",
+            ..M
+        },
+        Signal {
+            name: "arm1.base.y",
+            role: Role::Base1Y,
+            description: "Arm 1 base position y, world frame",
+            ..M
+        },
+        Signal {
+            name: "arm1.base.z",
+            role: Role::Base1Z,
+            description: "Arm 1 base position z, world frame",
+            ..M
+        },
+        Signal {
+            name: "arm1.base.roll",
+            role: Role::Base1Roll,
+            description: "Arm 1 base roll: R = Rz(yaw) Ry(pitch) Rx(roll), as a URDF origin's rpy",
+            ..R
+        },
+        Signal {
+            name: "arm1.base.pitch",
+            role: Role::Base1Pitch,
+            description: "Arm 1 base pitch (see arm1.base.roll)",
+            ..R
+        },
+        Signal {
+            name: "arm1.base.yaw",
+            role: Role::Base1Yaw,
+            description: "Arm 1 base yaw (see arm1.base.roll)",
+            ..R
+        },
+        Signal {
+            name: "arm2.base.x",
+            role: Role::Base2X,
+            description: "Arm 2 base position x, world frame",
+            ..M
+        },
+        Signal {
+            name: "arm2.base.y",
+            role: Role::Base2Y,
+            description: "Arm 2 base position y, world frame",
+            ..M
+        },
+        Signal {
+            name: "arm2.base.z",
+            role: Role::Base2Z,
+            description: "Arm 2 base position z, world frame",
+            ..M
+        },
+        Signal {
+            name: "arm2.base.roll",
+            role: Role::Base2Roll,
+            description: "Arm 2 base roll: R = Rz(yaw) Ry(pitch) Rx(roll), as a URDF origin's rpy",
+            ..R
+        },
+        Signal {
+            name: "arm2.base.pitch",
+            role: Role::Base2Pitch,
+            description: "Arm 2 base pitch (see arm2.base.roll)",
+            ..R
+        },
+        Signal {
+            name: "arm2.base.yaw",
+            role: Role::Base2Yaw,
+            description: "Arm 2 base yaw (see arm2.base.roll)",
+            ..R
+        },
+    ]
+};
+
+/// The base roles of arm `arm` in `x, y, z, roll, pitch, yaw` order.
+pub const CELL_BASE_ROLES: [[Role; 6]; 2] = [
+    [
+        Role::Base1X,
+        Role::Base1Y,
+        Role::Base1Z,
+        Role::Base1Roll,
+        Role::Base1Pitch,
+        Role::Base1Yaw,
+    ],
+    [
+        Role::Base2X,
+        Role::Base2Y,
+        Role::Base2Z,
+        Role::Base2Roll,
+        Role::Base2Pitch,
+        Role::Base2Yaw,
+    ],
+];
+
+/// Descriptions of the link outputs for a cell (the PUMA's name its fixed link numbers).
+const CELL_LINK_DESCRIPTIONS: [&str; 2] = [
+    "Link of arm 1 carrying p1: its 1-based position among arm 1's links with collision bodies, in chain order (0 when p1 is on an obstacle)",
+    "Link of arm 2 carrying p2: its 1-based position among arm 2's links with collision bodies, in chain order (0 when p2 is on an obstacle)",
+];
+
+/// What a cell's table says about one joint: its URDF name and whether it is prismatic.
+#[derive(Debug, Clone, PartialEq)]
+struct JointInfo {
+    name: String,
+    prismatic: bool,
+}
+
+/// `x, y, z, roll, pitch, yaw` of a pose, with `R = Rz(yaw) Ry(pitch) Rx(roll)` (URDF's
+/// convention, the inverse of [`Pose::from_xyz_rpy`]); at pitch = ±90° roll is taken as 0.
+pub fn xyz_rpy(p: &Pose) -> [f64; 6] {
+    let r: &Mat3 = &p.rot;
+    let pitch = (-r[(2, 0)]).atan2(r[(2, 1)].hypot(r[(2, 2)]));
+    let (roll, yaw) = if r[(2, 1)].hypot(r[(2, 2)]) < 1e-12 {
+        (0.0, (-r[(0, 1)]).atan2(r[(1, 1)]))
+    } else {
+        (r[(2, 1)].atan2(r[(2, 2)]), r[(1, 0)].atan2(r[(0, 0)]))
+    };
+    [p.trans.x, p.trans.y, p.trans.z, roll, pitch, yaw]
+}
+
+/// A variable table: the PUMA's ([`Table::puma`]) or a cell's ([`Table::for_cell`]), with its
+/// scalar variables, GUID and the indices the FMU resolves value references and roles through
+/// (built once, so no access searches).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Table {
+    model_name: String,
+    description: String,
+    cell: bool,
+    signals: Vec<Signal>,
+    variables: Vec<Variable>,
+    signal_of_vr: Vec<u16>,
+    roles: [Option<(u32, u32)>; ROLE_COUNT],
+    dof: [usize; 2],
+    guid: String,
+}
+
+impl Table {
+    /// The built-in PUMA 560 cell's table ([`SIGNALS`]), built once per process.
+    pub fn puma() -> Arc<Table> {
+        static PUMA: OnceLock<Arc<Table>> = OnceLock::new();
+        PUMA.get_or_init(|| {
+            let t = Table::new(
+                super::model_description::MODEL_IDENTIFIER.to_string(),
+                "Mutual collision guard for two PUMA 560 arms: joint torque corrections from a \
+                 virtual impedance on the arms' minimum distance"
+                    .to_string(),
+                false,
+                SIGNALS.to_vec(),
+                &[Vec::new(), Vec::new()],
+                &[Vec::new(), Vec::new()],
+                guid_of(&SIGNALS),
+            );
+            Arc::new(t)
+        })
+        .clone()
+    }
+
+    /// The table of the cell `spec`: [`SIGNALS`] with the joint signals sized to its arms,
+    /// both arms' full base poses as parameters instead of the PUMA's arm-2 yaw base, and
+    /// start values from the cell (its `[guard]` settings and base poses). Fails when the
+    /// guard refuses the cell.
+    pub fn for_cell(spec: &CellSpec) -> Result<Table, String> {
+        let model = Model::from_cell(spec).map_err(|e| format!("cell '{}': {e}", spec.name))?;
+        let config = Model::cell_config(spec);
+        let dof = [model.dof(0), model.dof(1)];
+        let mut starts = [[0.0; 6]; 2];
+        for (a, s) in starts.iter_mut().enumerate() {
+            *s = xyz_rpy(&spec.arms[a].base);
+        }
+        let mut signals = Vec::with_capacity(SIGNALS.len() + CELL_BASES.len());
+        let mut vr = 0u32;
+        let mut push = |s: Signal, signals: &mut Vec<Signal>| {
+            signals.push(Signal { vr, ..s });
+            vr += s.len;
+        };
+        for s in SIGNALS {
+            let mut s = s;
+            match s.role {
+                Role::Base2X => {
+                    for (k, b) in CELL_BASES.iter().enumerate() {
+                        let start = starts[k / 6][k % 6];
+                        push(
+                            Signal {
+                                start: Some(start),
+                                ..*b
+                            },
+                            &mut signals,
+                        );
+                    }
+                    continue;
+                }
+                Role::Base2Y | Role::Base2Z | Role::Base2Yaw => continue,
+                Role::Link1 | Role::Link2 => {
+                    s.description = CELL_LINK_DESCRIPTIONS[(s.role == Role::Link2) as usize];
+                }
+                _ => {}
+            }
+            if s.index == Index::Joint {
+                s.len = u32::try_from(dof[s.role.arm()]).map_err(|_| "too many joints")?;
+            }
+            s.start = match s.role {
+                Role::K1 => Some(config.gains.k1),
+                Role::K2 => Some(config.gains.k2),
+                Role::K3 => Some(config.gains.k3),
+                Role::D0 => Some(config.d0),
+                Role::ForceCap => Some(config.force_cap),
+                Role::DdfTimeConstant => Some(config.ddf_time_constant),
+                Role::MassRatioLimit => Some(config.mass_ratio_limit),
+                Role::DistanceMode => Some(match config.mode {
+                    DistanceMode::Hierarchical => 0.0,
+                    DistanceMode::AllPairs => 1.0,
+                }),
+                _ => s.start,
+            };
+            push(s, &mut signals);
+        }
+        let joints: [Vec<JointInfo>; 2] = std::array::from_fn(|a| {
+            model
+                .arm(a)
+                .chain()
+                .map_or_else(Vec::new, |c| joint_infos(c, &model.arm(a).joint_names))
+        });
+        // Reported link numbers and the names of the links they stand for, from the model
+        // (which numbers them).
+        let links: [Vec<String>; 2] = std::array::from_fn(|a| {
+            let arm = model.arm(a);
+            let mut named: Vec<(u8, &str)> = arm
+                .bodies
+                .iter()
+                .zip(&arm.body_names)
+                .map(|(b, n)| (b.link, n.as_str()))
+                .collect();
+            named.sort_unstable();
+            named.dedup_by_key(|x| x.0);
+            named.into_iter().map(|(_, n)| n.to_string()).collect()
+        });
+        let description = format!(
+            "Mutual collision guard for the robot cell '{}' (arm 1: {} joints, arm 2: {} \
+             joints{}): joint torque corrections from a virtual impedance on the minimum distance",
+            spec.name,
+            dof[0],
+            dof[1],
+            match spec.obstacles.len() {
+                0 => String::new(),
+                n => format!(", {n} fixed obstacles"),
+            }
+        );
+        let mut t = Table::new(
+            spec.name.clone(),
+            description,
+            true,
+            signals,
+            &joints,
+            &links,
+            String::new(),
+        );
+        let mut canon = format!("{};fmi2;cell;{};", t.model_name, t.description);
+        canon_signals(&mut canon, &t.signals);
+        for v in &t.variables {
+            canon += &format!("{}|{}|{};", v.name, v.description, v.unit.unwrap_or("-"));
+        }
+        t.guid = guid_of_text(&canon);
+        Ok(t)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        model_name: String,
+        description: String,
+        cell: bool,
+        signals: Vec<Signal>,
+        joints: &[Vec<JointInfo>; 2],
+        links: &[Vec<String>; 2],
+        guid: String,
+    ) -> Table {
+        let mut variables = Vec::new();
+        let mut signal_of_vr = Vec::new();
+        let mut roles = [None; ROLE_COUNT];
+        let mut dof = [0; 2];
+        for (i, s) in signals.iter().enumerate() {
+            roles[s.role as usize] = Some((s.vr, s.len));
+            if s.role == Role::Q1 || s.role == Role::Q2 {
+                dof[s.role.arm()] = s.len as usize;
+            }
+            for e in 0..s.len as usize {
+                let joint = joints[s.role.arm()].get(e);
+                let (name, description) = match s.index {
+                    Index::None => (s.name.to_string(), s.description.to_string()),
+                    Index::Joint => (
+                        format!("{}[{}]", s.name, e + 1),
+                        match joint {
+                            Some(j) => format!("{}, joint {} ({})", s.description, e + 1, j.name),
+                            None => format!("{}, joint {}", s.description, e + 1),
+                        },
+                    ),
+                    Index::Axis => (
+                        format!("{}[{}]", s.name, e + 1),
+                        format!("{}, {}", s.description, ["x", "y", "z"][e.min(2)]),
+                    ),
+                };
+                let description = match s.role {
+                    Role::Link1 | Role::Link2 if cell => {
+                        let names = &links[(s.role == Role::Link2) as usize];
+                        let list: Vec<String> = names
+                            .iter()
+                            .enumerate()
+                            .map(|(k, n)| format!("{} = {n}", k + 1))
+                            .collect();
+                        format!("{description}: {}", list.join(", "))
+                    }
+                    _ => description,
+                };
+                let unit = match (joint, s.role) {
+                    (Some(j), Role::Q1 | Role::Q2) if j.prismatic => Some("m"),
+                    (Some(j), Role::Dq1 | Role::Dq2) if j.prismatic => Some("m/s"),
+                    (Some(j), Role::Dtau1 | Role::Dtau2) if j.prismatic => Some("N"),
+                    _ => s.unit,
+                };
+                variables.push(Variable {
+                    signal: *s,
+                    element: e,
+                    vr: s.vr + e as u32,
+                    name,
+                    description,
+                    unit,
+                });
+                signal_of_vr.push(i as u16);
+            }
+        }
+        Table {
+            model_name,
+            description,
+            cell,
+            signals,
+            variables,
+            signal_of_vr,
+            roles,
+            dof,
+            guid,
+        }
+    }
+
+    /// The model name (the PUMA's `DualArmGuard`, or the cell's name).
+    pub fn model_name(&self) -> &str {
+        &self.model_name
+    }
+
+    /// The model's one-line description (the XML's `description`).
+    pub fn description(&self) -> &str {
+        &self.description
+    }
+
+    /// Whether this is a cell's table (else the PUMA's).
+    pub fn is_cell(&self) -> bool {
+        self.cell
+    }
+
+    /// The GUID: a hash of the whole table.
+    pub fn guid(&self) -> &str {
+        &self.guid
+    }
+
+    /// The signals, in VR order.
+    pub fn signals(&self) -> &[Signal] {
+        &self.signals
+    }
+
+    /// The scalar variables, in VR order (variable `i` has VR `i`).
+    pub fn variables(&self) -> &[Variable] {
+        &self.variables
+    }
+
+    /// Number of scalar variables (and one past the largest VR).
+    pub fn variable_count(&self) -> usize {
+        self.variables.len()
+    }
+
+    /// Joints of arm `arm` (0 or 1).
+    pub fn dof(&self, arm: usize) -> usize {
+        self.dof[arm.min(1)]
+    }
+
+    /// The signal and element a VR belongs to, or `None` for an unknown VR.
+    pub fn lookup(&self, vr: u32) -> Option<(&Signal, usize)> {
+        let s = self.signals.get(*self.signal_of_vr.get(vr as usize)? as usize)?;
+        Some((s, (vr - s.vr) as usize))
+    }
+
+    /// The FMI name of the variable with VR `vr` (for log messages).
+    pub fn name_of(&self, vr: u32) -> String {
+        match self.variables.get(vr as usize) {
+            Some(v) => v.name.clone(),
+            None => format!("<unknown vr {vr}>"),
+        }
+    }
+
+    /// The VR range of the signal with `role`, if the table has one.
+    pub fn range(&self, role: Role) -> Option<std::ops::Range<usize>> {
+        self.roles[role as usize].map(|(vr, len)| vr as usize..(vr + len) as usize)
+    }
+}
+
+/// Name and kind of each input joint of `chain`.
+fn joint_infos(chain: &Chain, names: &[String]) -> Vec<JointInfo> {
+    names
+        .iter()
+        .enumerate()
+        .map(|(i, name)| {
+            // The input's own joint (not a mimic following it) decides its kind.
+            let motion = chain
+                .links
+                .iter()
+                .filter_map(|l| l.motion)
+                .filter(|m| m.input == i)
+                .min_by_key(|m| (m.multiplier != 1.0 || m.offset != 0.0) as u8);
+            JointInfo {
+                name: name.clone(),
+                prismatic: motion.is_some_and(|m| m.kind == JointKind::Prismatic),
+            }
+        })
+        .collect()
 }
