@@ -8,15 +8,15 @@
 
 use super::instance::{Instance, Refusal, Snapshot};
 use super::logging::{send, Cat, Logger};
+use super::resources::load_cell;
 use super::state_machine::{Call, Phase};
 use super::types::*;
-use super::resources::load_cell;
 use super::variables::{guid, Table};
 use crate::cell::CellSpec;
 use std::any::Any;
-use std::sync::Arc;
 use std::ffi::{c_char, CStr};
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::Arc;
 
 fn panic_message(p: &Box<dyn Any + Send>) -> &str {
     p.downcast_ref::<&str>()
@@ -192,7 +192,9 @@ unsafe fn instantiate(
         return Err(fail(&name, "fmi2Instantiate: fmuGUID is NULL".into()));
     }
     // SAFETY: non-null NUL-terminated string by the standard.
-    let given = unsafe { CStr::from_ptr(fmu_guid) }.to_string_lossy().into_owned();
+    let given = unsafe { CStr::from_ptr(fmu_guid) }
+        .to_string_lossy()
+        .into_owned();
     let log = Logger::new(callbacks, name.clone(), logging_on != FMI2_FALSE);
     let inst = if given == guid() {
         Instance::new(log)
@@ -241,7 +243,11 @@ pub(crate) fn cell_instance(log: Logger, cell: CellSpec, given: &str) -> Result<
     if log.wants(fmi2Status::fmi2OK, Cat::Events) {
         if let Ok(model) = crate::guard::Model::from_cell(&cell) {
             for w in model.warnings() {
-                log.log(fmi2Status::fmi2OK, Cat::Events, &format!("cell '{}': {w}", cell.name));
+                log.log(
+                    fmi2Status::fmi2OK,
+                    Cat::Events,
+                    &format!("cell '{}': {w}", cell.name),
+                );
             }
         }
     }

@@ -164,7 +164,12 @@ impl Values {
                 let start = self
                     .table
                     .range(role)
-                    .and_then(|r| self.table.signals().iter().find(|s| s.vr as usize == r.start))
+                    .and_then(|r| {
+                        self.table
+                            .signals()
+                            .iter()
+                            .find(|s| s.vr as usize == r.start)
+                    })
                     .and_then(|s| s.start);
                 at_start &= start.map(f64::to_bits) == Some(x.to_bits());
             }
@@ -210,7 +215,10 @@ impl Values {
         self.set_reals(Role::Force, &[o.repulsion.force]);
         self.set_reals(Role::DampingScale, &[o.repulsion.damping_scale]);
         self.set_reals(Role::InertiaScale, &[o.repulsion.inertia_scale]);
-        self.set_integer(Role::BlendedPairs, o.blended_pairs.min(i32::MAX as u32) as i32);
+        self.set_integer(
+            Role::BlendedPairs,
+            o.blended_pairs.min(i32::MAX as u32) as i32,
+        );
         self.set_integer(Role::Link1, o.link1 as i32);
         self.set_integer(Role::Link2, o.link2 as i32);
         self.set_integer(Role::GjkCalls, o.gjk_calls.min(i32::MAX as u32) as i32);
@@ -749,7 +757,12 @@ const GUID_LEN: usize = 38;
 /// Bytes of a serialized state of `table`'s FMU: header, GUID, state-machine state, time,
 /// dirty flag, every variable's value of each type, impedance memory.
 fn serial_size(table: &Table) -> usize {
-    SERIAL_MAGIC.len() + GUID_LEN + 2 + 8 + 1 + table.variable_count() * (8 + 4 + 1)
+    SERIAL_MAGIC.len()
+        + GUID_LEN
+        + 2
+        + 8
+        + 1
+        + table.variable_count() * (8 + 4 + 1)
         + ImpedanceState::BYTES
 }
 

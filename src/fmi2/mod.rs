@@ -31,4 +31,6 @@ pub mod types;
 pub mod variables;
 
 #[cfg(test)]
+mod cell_tests;
+#[cfg(test)]
 mod tests;

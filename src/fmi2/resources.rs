@@ -122,8 +122,8 @@ pub fn pack(spec: &CellSpec) -> Result<Vec<(String, Vec<u8>)>, String> {
         }
         Ok(parts.join("/"))
     };
-    let text = std::fs::read_to_string(&cell_file)
-        .map_err(|e| format!("{}: {e}", cell_file.display()))?;
+    let text =
+        std::fs::read_to_string(&cell_file).map_err(|e| format!("{}: {e}", cell_file.display()))?;
     let mut doc: toml::Table = text
         .parse()
         .map_err(|e| format!("{}: {e}", cell_file.display()))?;

@@ -12,7 +12,7 @@ use crate::guard::{self, Data, GuardConfig, Model};
 use std::ffi::{c_void, CStr, CString};
 use std::sync::Mutex;
 
-type Messages = Mutex<Vec<(fmi2Status, String, String)>>;
+pub(super) type Messages = Mutex<Vec<(fmi2Status, String, String)>>;
 
 /// Records every logger call in the `Messages` behind `env`.
 extern "C" fn record(
@@ -34,7 +34,7 @@ extern "C" fn record(
     log.lock().unwrap().push((status, cat, msg));
 }
 
-fn callbacks(log: &Messages) -> fmi2CallbackFunctions {
+pub(super) fn callbacks(log: &Messages) -> fmi2CallbackFunctions {
     // SAFETY (of the transmute): stable Rust cannot define a C-variadic function. The FMU
     // calls the logger with exactly one variadic argument (a pointer, for "%s"), and on the
     // x86-64 System V ABI such a call passes its arguments as a fixed six-argument call does.

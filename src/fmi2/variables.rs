@@ -1045,7 +1045,9 @@ impl Table {
 
     /// The signal and element a VR belongs to, or `None` for an unknown VR.
     pub fn lookup(&self, vr: u32) -> Option<(&Signal, usize)> {
-        let s = self.signals.get(*self.signal_of_vr.get(vr as usize)? as usize)?;
+        let s = self
+            .signals
+            .get(*self.signal_of_vr.get(vr as usize)? as usize)?;
         Some((s, (vr - s.vr) as usize))
     }
 
