@@ -2,7 +2,9 @@
 
 `cargo xtask test` (through `fmu::test`) builds both and passes their paths in `DAG_FMU` and
 `DAG_SCENARIO_A`; the reference CSV has one row per guard sample, columns named as the FMU's
-variables (inputs at that sample, then the Rust API's outputs for them).
+variables (inputs at that sample, then the Rust API's outputs for them). It also builds every
+shipped cell's FMU with a reference trace of its own, listed in `DAG_CELL_FMUS` (one
+`FMU<TAB>CSV` line per cell).
 """
 
 import os
@@ -48,14 +50,20 @@ class Reference:
     def step(self):
         return float(self.time[1] - self.time[0])
 
-    def input_signals(self):
-        """The inputs as fmpy's structured input array."""
-        dtype = [("time", np.float64)] + [(n, np.float64) for n in INPUTS]
+    def input_signals(self, names=INPUTS):
+        """The inputs `names` as fmpy's structured input array."""
+        dtype = [("time", np.float64)] + [(n, np.float64) for n in names]
         signals = np.zeros(len(self.time), dtype=dtype)
         signals["time"] = self.time
-        for n in INPUTS:
+        for n in names:
             signals[n] = self[n]
         return signals
+
+
+def cell_cases():
+    """(FMU path, reference CSV path) of every cell FMU `cargo xtask test` built."""
+    text = os.environ.get("DAG_CELL_FMUS", "")
+    return [tuple(line.split("\t")) for line in text.splitlines() if line.strip()]
 
 
 @pytest.fixture(scope="session")

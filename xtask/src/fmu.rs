@@ -1,10 +1,15 @@
-//! FMU packaging (`cargo fmu`) and its out-of-process tests: symbol check, `fmpy validate`,
-//! and the pytest suite (fmpy and libcosim) against a Rust-API reference trace.
+//! FMU packaging (`cargo fmu`, `cargo fmu --cell CELL.toml`) and the out-of-process tests:
+//! symbol check, `fmpy validate`, and the pytest suite (fmpy and libcosim) against Rust-API
+//! reference traces, for the PUMA FMU and every shipped cell's.
 
 use crate::util::{cargo, root};
-use dual_arm_guard::fmi2::model_description::{documentation_html, xml, MODEL_IDENTIFIER};
-use dual_arm_guard::fmi2::variables::variables;
-use dual_arm_guard::guard::{self, Data, GuardConfig, Model};
+use dual_arm_guard::cell::{self, CellSpec};
+use dual_arm_guard::fmi2::model_description::{
+    documentation_html, documentation_html_of, model_identifier, xml, xml_of, MODEL_IDENTIFIER,
+};
+use dual_arm_guard::fmi2::resources;
+use dual_arm_guard::fmi2::variables::{Causality, Role, Table, Variable};
+use dual_arm_guard::guard::{self, Data, GuardConfig, Model, Output};
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -21,13 +26,44 @@ fn target_dir() -> PathBuf {
         .unwrap_or_else(|| root().join("target"))
 }
 
+/// `cargo fmu [--cell CELL.toml]...`: the PUMA FMU, or the FMU of each cell given.
+pub fn run(args: &[String]) -> Result<(), String> {
+    let mut cells = Vec::new();
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--cell" => cells.push(PathBuf::from(
+                it.next().ok_or("--cell needs a cell file (CELL.toml)")?,
+            )),
+            other => {
+                return Err(format!(
+                    "fmu: unknown argument '{other}' (usage: cargo fmu [--cell CELL.toml]...)"
+                ))
+            }
+        }
+    }
+    if cells.is_empty() {
+        return build().map(|_| ());
+    }
+    for c in cells {
+        build_cell(&c, &root().join("fmu"))?;
+    }
+    Ok(())
+}
+
+/// The release cdylib, built if stale: one binary serves every FMU (a cell lives in the
+/// FMU's resources, not in the binary).
+fn release_binary() -> Result<Vec<u8>, String> {
+    cargo(&["build", "--release", "--lib", "-p", "dual-arm-guard"])?;
+    let so = target_dir().join("release/libdual_arm_guard.so");
+    std::fs::read(&so).map_err(|e| format!("{}: {e}", so.display()))
+}
+
 /// Builds `fmu/DualArmGuard.fmu` and returns its path: the release cdylib as
 /// `binaries/linux64/DualArmGuard.so`, the XML (also written to `modelDescription/`) and
 /// `documentation/index.html`, all from this build's variable table.
 pub fn build() -> Result<PathBuf, String> {
-    cargo(&["build", "--release", "--lib", "-p", "dual-arm-guard"])?;
-    let so = target_dir().join("release/libdual_arm_guard.so");
-    let binary = std::fs::read(&so).map_err(|e| format!("{}: {e}", so.display()))?;
+    let binary = release_binary()?;
     let xml = xml();
     let xml_path = root().join(XML_PATH);
     std::fs::create_dir_all(xml_path.parent().expect("has a parent"))
@@ -46,6 +82,88 @@ pub fn build() -> Result<PathBuf, String> {
     zip_to(&fmu, &entries).map_err(|e| format!("{}: {e}", fmu.display()))?;
     eprintln!("xtask: wrote {}", fmu.display());
     Ok(fmu)
+}
+
+/// Builds `<out_dir>/<model identifier>.fmu` for the cell file `cell_file` and returns its
+/// path: the same release cdylib as `binaries/linux64/<model identifier>.so`, the XML and
+/// documentation from the cell's variable table, and the cell with every file it reads in
+/// `resources/` (see `fmi2::resources`). Before zipping, the packed cell is read back from a
+/// scratch copy of `resources/` and must give the same cell and table as the original.
+pub fn build_cell(cell_file: &Path, out_dir: &Path) -> Result<PathBuf, String> {
+    let spec = cell::load(cell_file).map_err(|e| e.to_string())?;
+    let table = Table::for_cell(&spec)?;
+    let id = model_identifier(&table);
+    let packed = resources::pack(&spec)?;
+    check_packed(
+        &spec,
+        &table,
+        &packed,
+        &target_dir().join("fmu-build").join(&id),
+    )?;
+    let binary = release_binary()?;
+    let (xml, doc) = (xml_of(&table), documentation_html_of(&table));
+    let binary_name = format!("binaries/linux64/{id}.so");
+    let mut entries: Vec<(&str, &[u8])> = vec![
+        ("modelDescription.xml", xml.as_bytes()),
+        (&binary_name, &binary),
+        ("documentation/index.html", doc.as_bytes()),
+    ];
+    entries.extend(packed.iter().map(|(n, b)| (n.as_str(), b.as_slice())));
+    std::fs::create_dir_all(out_dir).map_err(|e| format!("{}: {e}", out_dir.display()))?;
+    let fmu = out_dir.join(format!("{id}.fmu"));
+    zip_to(&fmu, &entries).map_err(|e| format!("{}: {e}", fmu.display()))?;
+    eprintln!(
+        "xtask: wrote {} (cell '{}', {} + {} joints, {} resource files)",
+        fmu.display(),
+        spec.name,
+        table.dof(0),
+        table.dof(1),
+        packed.len()
+    );
+    Ok(fmu)
+}
+
+/// Writes `packed` below `scratch`, reads the cell back from its `resources/cell.toml` and
+/// requires the same cell (files aside) and variable table as `spec`.
+fn check_packed(
+    spec: &CellSpec,
+    table: &Table,
+    packed: &[(String, Vec<u8>)],
+    scratch: &Path,
+) -> Result<(), String> {
+    let _ = std::fs::remove_dir_all(scratch);
+    for (name, bytes) in packed {
+        let p = scratch.join(name);
+        std::fs::create_dir_all(p.parent().expect("has a parent"))
+            .and_then(|()| std::fs::write(&p, bytes))
+            .map_err(|e| format!("{}: {e}", p.display()))?;
+    }
+    let back = cell::load(&scratch.join("resources").join(resources::CELL_FILE))
+        .map_err(|e| format!("the packed cell does not load: {e}"))?;
+    let strip = |s: &CellSpec| CellSpec {
+        files: Vec::new(),
+        ..s.clone()
+    };
+    if strip(&back) != strip(spec) {
+        return Err(format!(
+            "the cell packed from {} reads back differently from the original",
+            spec.files
+                .first()
+                .map_or("?".into(), |f| f.display().to_string())
+        ));
+    }
+    let back_table = Table::for_cell(&back)?;
+    if back_table.guid() != table.guid() {
+        return Err("the packed cell's variable table differs from the original's".into());
+    }
+    if back.files.len() != spec.files.len() {
+        return Err(format!(
+            "the packed cell reads {} files, the original {}",
+            back.files.len(),
+            spec.files.len()
+        ));
+    }
+    Ok(())
 }
 
 fn zip_to(path: &Path, entries: &[(&str, &[u8])]) -> Result<(), String> {
@@ -94,39 +212,169 @@ const REFERENCE_STEP: f64 = 1.0 / 512.0;
 /// as the FMU's variables, values in shortest round-trip form.
 fn write_reference(path: &Path, dt: f64, samples: usize) -> Result<(), String> {
     let model = Model::new(GuardConfig::default()).map_err(|e| e.to_string())?;
-    let mut data = Data::new(&model);
-    let names: Vec<String> = variables()
-        .into_iter()
-        .filter(|v| v.signal.causality != dual_arm_guard::fmi2::variables::Causality::Parameter)
-        .map(|v| v.name)
-        .collect();
-    let mut csv = format!("time,{}\n", names.join(","));
-    for k in 0..samples {
+    let rows = (0..samples).map(|k| {
         let t = k as f64 * dt;
         let [q1, dq1, q2, dq2] = scenario_a_inputs(t);
-        let o =
-            guard::step(&model, &mut data, dt, &q1, &dq1, &q2, &dq2).map_err(|e| e.to_string())?;
-        let mut row = vec![t];
-        for a in [q1, dq1, q2, dq2, o.dtau1, o.dtau2] {
-            row.extend(a);
+        [q1.to_vec(), dq1.to_vec(), q2.to_vec(), dq2.to_vec()]
+    });
+    let csv = reference_csv(&Table::puma(), &model, dt, rows)?.0;
+    write_file(path, &csv)
+}
+
+fn write_file(path: &Path, text: &str) -> Result<(), String> {
+    std::fs::create_dir_all(path.parent().expect("has a parent"))
+        .and_then(|()| std::fs::write(path, text))
+        .map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// The CSV of a reference trace: a header of the table's inputs and outputs, then per sample
+/// of `inputs` (q1, dq1, q2, dq2) the time, the inputs and the outputs of the Rust API's
+/// `guard::step_into` on `model` for them. Also returns the largest repulsion force.
+fn reference_csv(
+    table: &Table,
+    model: &Model,
+    dt: f64,
+    inputs: impl Iterator<Item = [Vec<f64>; 4]>,
+) -> Result<(String, f64), String> {
+    let columns: Vec<&Variable> = table
+        .variables()
+        .iter()
+        .filter(|v| v.signal.causality != Causality::Parameter)
+        .collect();
+    let names: Vec<&str> = columns.iter().map(|v| v.name.as_str()).collect();
+    let mut csv = format!("time,{}\n", names.join(","));
+    let mut data = Data::new(model);
+    let (mut t1, mut t2) = (vec![0.0; model.dof(0)], vec![0.0; model.dof(1)]);
+    let mut largest = 0.0f64;
+    for (k, u) in inputs.enumerate() {
+        let t = k as f64 * dt;
+        let [q1, dq1, q2, dq2] = &u;
+        let o = guard::step_into(model, &mut data, dt, q1, dq1, q2, dq2, &mut t1, &mut t2)
+            .map_err(|e| format!("t = {t}: {e}"))?;
+        largest = largest.max(o.repulsion.force);
+        let _ = write!(csv, "{t:?}");
+        for v in &columns {
+            let x = reference_value(v, &u, &t1, &t2, &o)
+                .ok_or_else(|| format!("no reference value for {}", v.name))?;
+            let _ = write!(csv, ",{x:?}");
         }
-        row.push(o.distance);
-        row.extend(o.p1);
-        row.extend(o.p2);
-        row.push(o.repulsion.force);
-        row.extend([o.link1 as f64, o.link2 as f64, o.gjk_calls as f64]);
-        row.extend([o.collision as u8 as f64, o.limit_warning as u8 as f64]);
-        debug_assert_eq!(row.len(), names.len() + 1);
-        let mut line = String::new();
-        for (i, x) in row.iter().enumerate() {
-            let _ = write!(line, "{}{x:?}", if i == 0 { "" } else { "," });
-        }
-        csv += &line;
         csv.push('\n');
     }
-    std::fs::create_dir_all(path.parent().expect("has a parent"))
-        .and_then(|()| std::fs::write(path, csv))
-        .map_err(|e| format!("{}: {e}", path.display()))
+    Ok((csv, largest))
+}
+
+/// The value of input or output `v` in a sample: inputs `u`, torques `t1`, `t2`, output `o`.
+fn reference_value(
+    v: &Variable,
+    u: &[Vec<f64>; 4],
+    t1: &[f64],
+    t2: &[f64],
+    o: &Output,
+) -> Option<f64> {
+    let e = v.element;
+    Some(match v.signal.role {
+        Role::Q1 => *u[0].get(e)?,
+        Role::Dq1 => *u[1].get(e)?,
+        Role::Q2 => *u[2].get(e)?,
+        Role::Dq2 => *u[3].get(e)?,
+        Role::Dtau1 => *t1.get(e)?,
+        Role::Dtau2 => *t2.get(e)?,
+        Role::Distance => o.distance,
+        Role::P1 => *o.p1.get(e)?,
+        Role::P2 => *o.p2.get(e)?,
+        Role::Force => o.repulsion.force,
+        Role::Link1 => o.link1.into(),
+        Role::Link2 => o.link2.into(),
+        Role::GjkCalls => o.gjk_calls.into(),
+        Role::Collision => u8::from(o.collision).into(),
+        Role::LimitWarning => u8::from(o.limit_warning).into(),
+        Role::DampingScale => o.repulsion.damping_scale,
+        Role::InertiaScale => o.repulsion.inertia_scale,
+        Role::BlendedPairs => o.blended_pairs.into(),
+        _ => return None,
+    })
+}
+
+/// Sample period and length of a cell's reference trace: 4 s at 2⁻⁹ s (see [`REFERENCE_STEP`]).
+const CELL_REFERENCE_SAMPLES: usize = 2_049;
+
+/// Joint `j` of arm `arm` at `t` on trajectory `seed`: a sine about the middle of the joint's
+/// range (±1 rad about 0 where a limit is missing), each joint at its own frequency and
+/// phase; the velocity is its derivative.
+fn cell_joint(spec: &CellSpec, arm: usize, j: usize, seed: u32, t: f64) -> (f64, f64) {
+    let c = &spec.arms[arm].chain;
+    let (lo, hi) = (
+        c.q_min.get(j).copied().unwrap_or(f64::NEG_INFINITY),
+        c.q_max.get(j).copied().unwrap_or(f64::INFINITY),
+    );
+    let (mid, amp) = if lo.is_finite() && hi.is_finite() {
+        ((lo + hi) / 2.0, (0.45 * (hi - lo)).min(1.2))
+    } else {
+        (0.0, 1.0)
+    };
+    // Deterministic, incommensurate frequencies (0.1..0.6 Hz) and phases per seed.
+    let h = |k: u32| {
+        let x = (seed.wrapping_mul(0x9e37_79b9) ^ k.wrapping_mul(0x85eb_ca6b))
+            .wrapping_mul(0xc2b2_ae35);
+        f64::from(x >> 8) / f64::from(1u32 << 24)
+    };
+    let key = (arm as u32) * 64 + j as u32;
+    let w = 2.0 * std::f64::consts::PI * (0.1 + 0.5 * h(2 * key));
+    let phase = 2.0 * std::f64::consts::PI * h(2 * key + 1);
+    (
+        mid + amp * (w * t + phase).sin(),
+        amp * w * (w * t + phase).cos(),
+    )
+}
+
+fn cell_inputs(spec: &CellSpec, seed: u32, t: f64) -> [Vec<f64>; 4] {
+    let mut u: [Vec<f64>; 4] = Default::default();
+    for arm in 0..2 {
+        for j in 0..spec.arms[arm].chain.dof() {
+            let (q, dq) = cell_joint(spec, arm, j, seed, t);
+            u[2 * arm].push(q);
+            u[2 * arm + 1].push(dq);
+        }
+    }
+    u
+}
+
+/// Writes a reference trace of the cell `spec` to `path`: the first of a few deterministic
+/// joint trajectories in which the guard acts (a trace with zero torques would test little).
+fn write_cell_reference(spec: &CellSpec, path: &Path) -> Result<(), String> {
+    let table = Table::for_cell(spec)?;
+    let model = Model::from_cell(spec).map_err(|e| e.to_string())?;
+    for seed in 0..32 {
+        let rows =
+            (0..CELL_REFERENCE_SAMPLES).map(|k| cell_inputs(spec, seed, k as f64 * REFERENCE_STEP));
+        let (csv, force) = reference_csv(&table, &model, REFERENCE_STEP, rows)?;
+        if force > 0.0 {
+            eprintln!(
+                "xtask: {}: reference trajectory {seed}, largest force {force:.1} N",
+                spec.name
+            );
+            return write_file(path, &csv);
+        }
+    }
+    Err(format!(
+        "cell '{}': none of 32 joint trajectories brings the arms within d0",
+        spec.name
+    ))
+}
+
+/// The shipped cells: `cells/*.toml`, sorted.
+fn shipped_cells() -> Result<Vec<PathBuf>, String> {
+    let dir = root().join("cells");
+    let mut cells: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .map_err(|e| format!("{}: {e}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    cells.sort();
+    if cells.is_empty() {
+        return Err(format!("{}: no shipped cell (*.toml)", dir.display()));
+    }
+    Ok(cells)
 }
 
 /// Every exported `fmi2*` symbol of the packaged binary must be one of the 34 (and all present).
@@ -219,7 +467,9 @@ fn fmpy_validate(python: &Path, fmu: &Path) -> Result<(), String> {
 }
 
 /// Runs the fmpy / libcosim tests: the symbol check, `fmpy validate`, then pytest (in the
-/// venv) on the packaged FMU and a fresh Rust-API reference trace of scenario A.
+/// venv) on the packaged FMU and a fresh Rust-API reference trace of scenario A, and on every
+/// shipped cell's FMU (built here into the target directory) with its own reference trace
+/// (`DAG_CELL_FMUS`: one `FMU<TAB>CSV` line per cell).
 pub fn test() -> Result<(), String> {
     let python = crate::setup::venv_python()?;
     let fmu = root().join(FMU_PATH);
@@ -233,10 +483,22 @@ pub fn test() -> Result<(), String> {
     fmpy_validate(&python, &fmu)?;
     let reference = target_dir().join("fmu-test/scenario_a.csv");
     write_reference(&reference, REFERENCE_STEP, 5_121)?;
+    // Every shipped cell's FMU (the same binary), validated, with its Rust-API reference.
+    let cell_dir = target_dir().join("fmu-test/cells");
+    let mut cell_list = String::new();
+    for c in shipped_cells()? {
+        let cell_fmu = build_cell(&c, &cell_dir)?;
+        fmpy_validate(&python, &cell_fmu)?;
+        let spec = cell::load(&c).map_err(|e| e.to_string())?;
+        let csv = cell_fmu.with_extension("csv");
+        write_cell_reference(&spec, &csv)?;
+        let _ = writeln!(cell_list, "{}\t{}", cell_fmu.display(), csv.display());
+    }
     let status = Command::new(&python)
         .args(["-m", "pytest", "-q", "tests/python"])
         .env("DAG_FMU", &fmu)
         .env("DAG_SCENARIO_A", &reference)
+        .env("DAG_CELL_FMUS", &cell_list)
         .current_dir(root())
         .status()
         .map_err(|e| format!("pytest: {e}"))?;

@@ -18,7 +18,8 @@ const HELP: &str = "\
 cargo xtask <command>
 
   test            install what the tests need, then run every test (the README's test command)
-  fmu             build fmu/DualArmGuard.fmu (also: cargo fmu)
+  fmu [--cell CELL.toml]...  build fmu/DualArmGuard.fmu, or fmu/<cell name>.fmu for each cell
+                  file given (also: cargo fmu)
   paper [ARGS]    build the FMU and co-simulate the paper's scenarios (also: cargo paper)
   header [--check] regenerate include/dual_arm_guard.h with cbindgen (--check: fail if stale)
   bench [--quick | --report-only]  run the criterion benches and write BENCHMARKS.md
@@ -32,7 +33,7 @@ fn main() -> ExitCode {
     let result = match args.first().map(String::as_str) {
         Some("test") => test(),
         Some("bench") => bench::run(rest),
-        Some("fmu") => fmu::build().map(|_| ()),
+        Some("fmu") => fmu::run(rest),
         Some("paper") => paper::run(rest),
         Some("header") => ffi::header(rest.iter().any(|a| a == "--check")),
         Some("setup") => setup::all(),
