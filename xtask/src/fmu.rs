@@ -26,7 +26,9 @@ fn target_dir() -> PathBuf {
         .unwrap_or_else(|| root().join("target"))
 }
 
-/// `cargo fmu [--cell CELL.toml]...`: the PUMA FMU, or the FMU of each cell given.
+/// `cargo fmu [--cell CELL.toml]... | --test`: the PUMA FMU, or the FMU of each cell given;
+/// `--test` builds the PUMA FMU and runs the FMU tests of `cargo xtask test` (which build every
+/// shipped cell's FMU) without the rest of the suite.
 pub fn run(args: &[String]) -> Result<(), String> {
     let mut cells = Vec::new();
     let mut it = args.iter();
@@ -35,9 +37,14 @@ pub fn run(args: &[String]) -> Result<(), String> {
             "--cell" => cells.push(PathBuf::from(
                 it.next().ok_or("--cell needs a cell file (CELL.toml)")?,
             )),
+            "--test" if args.len() == 1 => {
+                build()?;
+                return test();
+            }
             other => {
                 return Err(format!(
-                    "fmu: unknown argument '{other}' (usage: cargo fmu [--cell CELL.toml]...)"
+                    "fmu: unknown argument '{other}' (usage: cargo fmu [--cell CELL.toml]... \
+                     or cargo fmu --test)"
                 ))
             }
         }
