@@ -6,6 +6,13 @@
 //! guard's model. The readers face files from anywhere, so every one of them bounds what it
 //! allocates by the size of its input and reports problems as a [`CellError`], never a panic.
 
+pub mod arm;
+pub mod file;
+pub mod stl;
+pub mod urdf;
+
+pub use file::{load, load_str, load_str_with};
+
 use crate::geometry::shape::Shape;
 use crate::guard::DistanceMode;
 use crate::robot::chain::{Chain, Pose};
@@ -123,25 +130,4 @@ pub struct CellSpec {
     pub guard: GuardOverrides,
     /// Every file read, the cell file first (so an FMU can carry them as resources).
     pub files: Vec<PathBuf>,
-}
-// TEMP
-pub fn load(p: &std::path::Path) -> Result<CellSpec, CellError> {
-    Err(CellError {
-        file: p.into(),
-        line: None,
-        key: None,
-        message: "x".into(),
-    })
-}
-pub fn load_str(
-    _t: &str,
-    _b: &std::path::Path,
-    f: &std::path::Path,
-) -> Result<CellSpec, CellError> {
-    Err(CellError {
-        file: f.into(),
-        line: None,
-        key: None,
-        message: "x".into(),
-    })
 }

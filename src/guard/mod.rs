@@ -518,16 +518,15 @@ fn chain_effective_mass(model: &Model, data: &mut Data) -> f64 {
         if !chain.has_inertia() {
             return f64::INFINITY;
         }
-        let im = chain_dynamics::inverse_effective_mass(
+        match chain_dynamics::inverse_effective_mass(
             chain,
             &data.chain_frames[arm],
             w,
             &mut data.mass_scratch[arm],
-        );
-        if !im.is_finite() {
-            return f64::INFINITY;
+        ) {
+            Ok(im) if im.is_finite() => inverse += im,
+            _ => return f64::INFINITY,
         }
-        inverse += im;
     }
     if inverse > 0.0 {
         1.0 / inverse
