@@ -136,7 +136,17 @@ def sweep(s, reference, start, stop):
 
 def test_fmu_state_round_trips_and_a_puma_state_is_refused(cell, fmu_path):
     fmu, reference = cell
-    s, puma = Slave(fmu), Slave(fmu_path)
+    # fmpy's logger proxy forwards to the slave that installed it last: finish with the PUMA
+    # slave before the cell's is made.
+    puma = Slave(fmu_path)
+    try:
+        puma.init()
+        puma_state = puma.fmu.getFMUstate()
+        puma_data = puma.fmu.serializeFMUstate(puma_state)
+        puma.fmu.freeFMUstate(puma_state)
+    finally:
+        puma.close()
+    s = Slave(fmu)
     try:
         s.init()
         sweep(s, reference, 0, 200)
@@ -150,14 +160,10 @@ def test_fmu_state_round_trips_and_a_puma_state_is_refused(cell, fmu_path):
         s.fmu.setFMUstate(restored)
         assert sweep(s, reference, 200, 300) == ahead
         s.fmu.freeFMUstate(restored)
-        puma.init()
-        puma_state = puma.fmu.getFMUstate()
-        puma_data = puma.fmu.serializeFMUstate(puma_state)
-        puma.fmu.freeFMUstate(puma_state)
+        assert len(data) != len(puma_data)
         s.refused(ERROR, "not a state of this FMU", s.fmu.deSerializeFMUstate, puma_data)
     finally:
         s.close()
-        puma.close()
 
 
 def instantiate_in(directory, md):
