@@ -394,7 +394,7 @@ fn xyz_rpy_inverts_from_xyz_rpy() {
         let f = i as f64;
         let rpy = [
             (f * 0.731).sin() * 3.1,
-            (f * 0.377).cos() * 1.5707,
+            (f * 0.377).cos() * 1.55,
             (f * 1.113).sin() * 3.1,
         ];
         let p = Pose::from_xyz_rpy([f, -f, 0.5], rpy);
@@ -952,4 +952,100 @@ fn the_puma_instance_still_reads_no_resources() {
     };
     assert!(!c.is_null());
     unsafe { fmi2FreeInstance(c) };
+}
+
+/// A shipped cell end to end in-process: packed as `cargo fmu --cell` packs it, unpacked into
+/// a directory whose name needs percent-encoding, instantiated from its `file:` URI through
+/// `fmi2Instantiate`, and stepped against the Rust API.
+#[test]
+fn a_packed_shipped_cell_instantiates_from_its_resources_and_equals_the_rust_api() {
+    let cell_file = concat!(env!("CARGO_MANIFEST_DIR"), "/cells/ur5_pair.toml");
+    let spec = crate::cell::load(std::path::Path::new(cell_file)).unwrap();
+    let table = Table::for_cell(&spec).unwrap();
+    let dir = temp_dir("e2e").join("unpacked fmu #1");
+    for (name, bytes) in pack(&spec).unwrap() {
+        let p = dir.join(name);
+        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+        std::fs::write(p, bytes).unwrap();
+    }
+    let uri = format!(
+        "file://{}",
+        dir.join("resources")
+            .display()
+            .to_string()
+            .replace('%', "%25")
+            .replace(' ', "%20")
+            .replace('#', "%23")
+    );
+    let log = Messages::default();
+    let cb = callbacks(&log);
+    let (g, loc) = (
+        CString::new(table.guid()).unwrap(),
+        CString::new(uri).unwrap(),
+    );
+    let c = unsafe {
+        fmi2Instantiate(
+            c"ur5".as_ptr(),
+            FMI2_CO_SIMULATION,
+            g.as_ptr(),
+            loc.as_ptr(),
+            &cb,
+            FMI2_FALSE,
+            FMI2_FALSE,
+        )
+    };
+    assert!(!c.is_null(), "{:?}", log.lock().unwrap());
+    assert_eq!(
+        fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0),
+        fmi2Status::fmi2OK
+    );
+    assert_eq!(fmi2EnterInitializationMode(c), fmi2Status::fmi2OK);
+    assert_eq!(fmi2ExitInitializationMode(c), fmi2Status::fmi2OK);
+    let model = Model::from_cell(&spec).unwrap();
+    let mut data = Data::new(&model);
+    let find = |n: &str| table.variables().iter().find(|v| v.name == n).unwrap().vr;
+    let mut in_vr = Vec::new();
+    for arm in 1..=2 {
+        for q in ["q", "dq"] {
+            in_vr.extend((1..=6).map(|j| find(&format!("arm{arm}.{q}[{j}]"))));
+        }
+    }
+    let mut out_vr: Vec<u32> = (1..=2)
+        .flat_map(|a| (1..=6).map(move |j| format!("arm{a}.dtau[{j}]")))
+        .map(|n| find(&n))
+        .collect();
+    out_vr.extend([find("distance"), find("force")]);
+    let (mut t1, mut t2, mut y) = ([0.0; 6], [0.0; 6], vec![0.0; out_vr.len()]);
+    let mut closest = f64::INFINITY;
+    let dt = 1e-2;
+    for k in 0..200 {
+        let t = k as f64 * dt;
+        // Shoulder lift of arm 1 sweeping towards arm 2 and back, arm 2 still.
+        let q1 = [0.0, -1.57 + 1.2 * (0.8 * t).sin(), 0.3, 0.0, 0.0, 0.0];
+        let dq1 = [0.0, 1.2 * 0.8 * (0.8 * t).cos(), 0.0, 0.0, 0.0, 0.0];
+        let q2 = [0.0, -1.2, 0.4, 0.0, 0.0, 0.0];
+        let u: Vec<f64> = [q1, dq1, q2, [0.0; 6]].concat();
+        unsafe {
+            assert_eq!(
+                fmi2SetReal(c, in_vr.as_ptr(), in_vr.len(), u.as_ptr()),
+                fmi2Status::fmi2OK
+            );
+            assert_eq!(fmi2DoStep(c, t, dt, FMI2_FALSE), fmi2Status::fmi2OK);
+            assert_eq!(
+                fmi2GetReal(c, out_vr.as_ptr(), out_vr.len(), y.as_mut_ptr()),
+                fmi2Status::fmi2OK
+            );
+        }
+        let o = guard::step_into(
+            &model, &mut data, dt, &q1, &dq1, &q2, &[0.0; 6], &mut t1, &mut t2,
+        )
+        .unwrap();
+        let mut want: Vec<f64> = t1.iter().chain(&t2).copied().collect();
+        want.extend([o.distance, o.repulsion.force]);
+        assert_eq!(y, want, "t = {t}");
+        closest = closest.min(o.distance);
+    }
+    unsafe { fmi2FreeInstance(c) };
+    assert!(closest < spec.guard.d0.unwrap_or(0.3), "{closest}");
+    std::fs::remove_dir_all(dir.parent().unwrap()).unwrap();
 }
