@@ -131,24 +131,3 @@ pub struct CellSpec {
     /// Every file read, the cell file first (so an FMU can carry them as resources).
     pub files: Vec<PathBuf>,
 }
-// TEMP
-pub fn load(p: &std::path::Path) -> Result<CellSpec, CellError> {
-    Err(CellError {
-        file: p.into(),
-        line: None,
-        key: None,
-        message: "x".into(),
-    })
-}
-pub fn load_str(
-    _t: &str,
-    _b: &std::path::Path,
-    f: &std::path::Path,
-) -> Result<CellSpec, CellError> {
-    Err(CellError {
-        file: f.into(),
-        line: None,
-        key: None,
-        message: "x".into(),
-    })
-}
