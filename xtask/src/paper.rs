@@ -1,20 +1,32 @@
-//! The main job: build the FMU and co-simulate the paper's scenarios through it.
+//! The main job: build the FMUs and co-simulate the paper's scenarios and the UR5 cell's
+//! through them.
 //!
-//! `cargo paper [ARGS]` builds `fmu/DualArmGuard.fmu`, then runs the harness binary (release)
-//! with that FMU in the loop, writing CSVs, PNG charts and `summary.txt` into `out/paper/`
-//! (git-ignored). ARGS go to the harness (`--out DIR`, `--scenarios FILE`, `--only NAMES`,
-//! `--rust` to put the Rust API in the loop instead; see `--help`).
+//! `cargo paper [ARGS]` builds `fmu/DualArmGuard.fmu` (the paper's PUMA cell) and
+//! `fmu/ur5_pair.fmu` (`cells/ur5_pair.toml`, as `cargo fmu --cell` does), then runs the harness
+//! binary (release) with both FMUs in the loop — each run gets its cell's FMU — writing CSVs,
+//! PNG charts and `summary.txt` into `out/paper/` (git-ignored). ARGS go to the harness
+//! (`--out DIR`, `--scenarios FILE`, `--only NAMES`, `--rust` to put the Rust API in the loop
+//! instead; see `--help`).
 
 use crate::util;
 
 /// Where the main job writes unless ARGS say otherwise.
 pub const OUT: &str = "out/paper";
 
+/// The cells whose scenarios `cargo paper` runs besides the paper's, and so whose FMUs it builds.
+pub const CELLS: [&str; 1] = ["cells/ur5_pair.toml"];
+
 /// `cargo paper [ARGS]`.
 pub fn run(args: &[String]) -> Result<(), String> {
     // The harness's `fmi` crate runs bindgen, which needs libclang: a fresh machine lacks it.
     crate::setup::system_packages()?;
-    let fmu = crate::fmu::build()?;
+    let mut fmus = vec![crate::fmu::build()?];
+    for cell in CELLS {
+        fmus.push(crate::fmu::build_cell(
+            &util::root().join(cell),
+            &util::root().join("fmu"),
+        )?);
+    }
     let mut cmd: Vec<String> = [
         "run",
         "--quiet",
@@ -28,10 +40,14 @@ pub fn run(args: &[String]) -> Result<(), String> {
     .iter()
     .map(|s| s.to_string())
     .collect();
-    let wants_rust = args.iter().any(|a| a == "--rust" || a == "--fmu");
-    if !wants_rust {
-        cmd.push("--fmu".into());
-        cmd.push(fmu.display().to_string());
+    let chooses = args
+        .iter()
+        .any(|a| a == "--rust" || a == "--fmu" || a == "--rust-for");
+    if !chooses {
+        for f in &fmus {
+            cmd.push("--fmu".into());
+            cmd.push(f.display().to_string());
+        }
     }
     if !args.iter().any(|a| a == "--out") {
         cmd.push("--out".into());

@@ -10,18 +10,31 @@
 //! model is the plant's), so a still arm holds its pose with zero error and any deflection is
 //! the guard's doing.
 
+use crate::plant::Plant;
 use crate::scenario::ControllerGains;
-use dual_arm_guard::robot::dynamics::gravity_torque;
-use dual_arm_guard::robot::puma560::DOF;
 
-/// `τ_cmd` for state `(q, dq)` and planned `(qd, dqd)`.
+/// `τ_cmd` for state `(q, dq)` and planned `(qd, dqd)` into `tau` (all of the arm's joint count).
 pub fn command(
+    plant: &mut dyn Plant,
     gains: &ControllerGains,
-    q: &[f64; DOF],
-    dq: &[f64; DOF],
-    qd: &[f64; DOF],
-    dqd: &[f64; DOF],
-) -> [f64; DOF] {
-    let g = gravity_torque(q);
-    std::array::from_fn(|i| g[i] + gains.kp[i] * (qd[i] - q[i]) + gains.kd[i] * (dqd[i] - dq[i]))
+    q: &[f64],
+    dq: &[f64],
+    qd: &[f64],
+    dqd: &[f64],
+    tau: &mut [f64],
+) -> Result<(), String> {
+    let n = plant.dof();
+    if [q.len(), dq.len(), qd.len(), dqd.len(), tau.len()] != [n; 5]
+        || gains.kp.len() != n
+        || gains.kd.len() != n
+    {
+        return Err(format!("controller: every vector must have {n} joints"));
+    }
+    plant.gravity_torque(q, tau)?;
+    for i in 0..n {
+        // Left to right, as `g + Kp e + Kd ė` always summed: the paper's runs stay bit-identical.
+        let g = tau[i];
+        tau[i] = g + gains.kp[i] * (qd[i] - q[i]) + gains.kd[i] * (dqd[i] - dq[i]);
+    }
+    Ok(())
 }

@@ -1,29 +1,35 @@
-//! The guard as an FMU: `fmu/DualArmGuard.fmu` loaded through the `fmi` crate as an FMI 2.0
-//! co-simulation slave, put in the loop through [`GuardBackend`].
+//! The guard as an FMU — `fmu/DualArmGuard.fmu` (the PUMA cell) or a cell's FMU
+//! (`cargo fmu --cell CELL.toml` → `fmu/<name>.fmu`) — loaded through the `fmi` crate as an
+//! FMI 2.0 co-simulation slave, put in the loop through [`GuardBackend`].
 //!
 //! Value references are looked up by name in the FMU's own `modelDescription.xml`, as any
 //! importer would, so the harness also checks that the packaged XML names what the binary does.
+//! The joint counts come from it too: arm `a` has as many joints as there are inputs
+//! `arm<a>.q[1]`, `arm<a>.q[2]`, … without a gap.
 
-use crate::{GuardBackend, GuardSample};
+use crate::{GuardBackend, GuardSample, GuardScalars};
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use fmi::traits::FmiImport;
 use std::path::Path;
 
 /// Names of the inputs, in the order `step` sets them: q1, dq1, q2, dq2.
-fn input_names() -> Vec<String> {
-    ["arm1.q", "arm1.dq", "arm2.q", "arm2.dq"]
-        .iter()
-        .flat_map(|s| (1..=6).map(move |j| format!("{s}[{j}]")))
-        .collect()
+fn input_names(dof: [usize; 2]) -> Vec<String> {
+    let mut v = Vec::new();
+    for (arm, n) in [(1, dof[0]), (2, dof[1])] {
+        for s in ["q", "dq"] {
+            v.extend((1..=n).map(|j| format!("arm{arm}.{s}[{j}]")));
+        }
+    }
+    v
 }
 
 /// Names of the Real outputs read after each step: dtau1, dtau2, distance, force.
-fn real_output_names() -> Vec<String> {
-    let mut v: Vec<String> = ["arm1.dtau", "arm2.dtau"]
-        .iter()
-        .flat_map(|s| (1..=6).map(move |j| format!("{s}[{j}]")))
-        .collect();
+fn real_output_names(dof: [usize; 2]) -> Vec<String> {
+    let mut v = Vec::new();
+    for (arm, n) in [(1, dof[0]), (2, dof[1])] {
+        v.extend((1..=n).map(|j| format!("arm{arm}.dtau[{j}]")));
+    }
     v.extend(["distance".into(), "force".into()]);
     v
 }
@@ -33,8 +39,12 @@ fn real_output_names() -> Vec<String> {
 pub struct FmuGuard {
     instance: InstanceCS,
     import: Fmi2Import,
+    dof: [usize; 2],
     inputs: Vec<u32>,
     reals: Vec<u32>,
+    /// Input and output values, sized once.
+    u: Vec<f64>,
+    r: Vec<f64>,
     links: [u32; 2],
     collision: u32,
     parameters: Vec<(u32, f64)>,
@@ -57,11 +67,26 @@ impl FmuGuard {
                 .map(|v| v.value_reference)
                 .map_err(|e| format!("{}: no variable {name}: {e}", path.display()))
         };
-        let inputs = input_names()
+        let count = |arm: usize| {
+            (1..)
+                .take_while(|j| {
+                    md.model_variable_by_name(&format!("arm{arm}.q[{j}]"))
+                        .is_ok()
+                })
+                .count()
+        };
+        let dof = [count(1), count(2)];
+        if dof.contains(&0) {
+            return Err(format!(
+                "{}: no inputs arm1.q[1] / arm2.q[1]: not a dual-arm-guard FMU",
+                path.display()
+            ));
+        }
+        let inputs: Vec<u32> = input_names(dof)
             .iter()
             .map(|n| vr(n))
             .collect::<Result<_, _>>()?;
-        let reals = real_output_names()
+        let reals: Vec<u32> = real_output_names(dof)
             .iter()
             .map(|n| vr(n))
             .collect::<Result<_, _>>()?;
@@ -77,6 +102,9 @@ impl FmuGuard {
         Ok(Self {
             instance,
             import,
+            dof,
+            u: vec![0.0; inputs.len()],
+            r: vec![0.0; reals.len()],
             inputs,
             reals,
             links,
@@ -109,27 +137,44 @@ impl FmuGuard {
 }
 
 impl GuardBackend for FmuGuard {
+    fn dof(&self) -> [usize; 2] {
+        self.dof
+    }
+
     /// Sets the inputs for `t`, runs `fmi2DoStep(t, dt)` and reads the outputs: the guard's
     /// response to these inputs (the FMU is a sampled system, see its documentation).
     fn step(
         &mut self,
         t: f64,
         dt: f64,
-        q1: &[f64; 6],
-        dq1: &[f64; 6],
-        q2: &[f64; 6],
-        dq2: &[f64; 6],
-    ) -> Result<GuardSample, String> {
+        q1: &[f64],
+        dq1: &[f64],
+        q2: &[f64],
+        dq2: &[f64],
+        out: &mut GuardSample,
+    ) -> Result<(), String> {
+        let [n1, n2] = self.dof;
+        if [q1.len(), dq1.len(), q2.len(), dq2.len()] != [n1, n1, n2, n2]
+            || out.dtau1.len() != n1
+            || out.dtau2.len() != n2
+        {
+            return Err(format!(
+                "the FMU's arms have {n1} and {n2} joints; the sample's vectors do not match"
+            ));
+        }
         if !self.started {
             self.start(t)?;
         }
-        let u: Vec<f64> = [q1, dq1, q2, dq2].into_iter().flatten().copied().collect();
+        let mut k = 0;
+        for v in [q1, dq1, q2, dq2] {
+            self.u[k..k + v.len()].copy_from_slice(v);
+            k += v.len();
+        }
         let i = &mut self.instance;
-        i.set_real(&self.inputs, &u)
+        i.set_real(&self.inputs, &self.u)
             .map_err(fmi_err("fmi2SetReal"))?;
         i.do_step(t, dt, true).map_err(fmi_err("fmi2DoStep"))?;
-        let mut r = vec![0.0; self.reals.len()];
-        i.get_real(&self.reals, &mut r)
+        i.get_real(&self.reals, &mut self.r)
             .map_err(fmi_err("fmi2GetReal"))?;
         let mut links = [0; 2];
         i.get_integer(&self.links, &mut links)
@@ -137,16 +182,16 @@ impl GuardBackend for FmuGuard {
         let mut collision = [0];
         i.get_boolean(&[self.collision], &mut collision)
             .map_err(fmi_err("fmi2GetBoolean"))?;
-        let mut s = GuardSample {
-            distance: r[12],
-            force: r[13],
+        let r = &self.r;
+        out.dtau1.copy_from_slice(&r[..n1]);
+        out.dtau2.copy_from_slice(&r[n1..n1 + n2]);
+        out.scalars = GuardScalars {
+            distance: r[n1 + n2],
+            force: r[n1 + n2 + 1],
             link1: u8::try_from(links[0]).map_err(|e| format!("link1: {e}"))?,
             link2: u8::try_from(links[1]).map_err(|e| format!("link2: {e}"))?,
             collision: collision[0] != 0,
-            ..GuardSample::default()
         };
-        s.dtau1.copy_from_slice(&r[0..6]);
-        s.dtau2.copy_from_slice(&r[6..12]);
-        Ok(s)
+        Ok(())
     }
 }

@@ -4,11 +4,10 @@
 //! For every chart group of the scenario file (runs listing the same `group`):
 //! * `<group>_distance.png` — monitored distance `d(t)` of each run, with `d0` (Figs. 13-14);
 //! * `<group>_joint.png` — the moving joint's angle and its plan (Fig. 12's motion);
-//! * `<group>_topview.png` — seen from above: the moving arm's elbow and wrist-centre paths in
-//!   each run, the other arm at its start pose and both bases (Figs. 15-16).
+//! * `<group>_topview.png` — seen from above: each moving arm's elbow and wrist-centre (PUMA) or
+//!   tip (cell arm) paths in each run, a still arm at its start pose and both bases (Figs. 15-16).
 
 use crate::sim::Trace;
-use dual_arm_guard::robot::puma560::{frames, BasePose};
 use dual_arm_guard::Vec3;
 use plotters::prelude::*;
 use plotters::style::{register_font, FontStyle};
@@ -183,19 +182,18 @@ fn joint(traces: &[&Trace], path: &Path, title: &str) -> Result<(), String> {
     };
     let mut series = Vec::new();
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    let plan: Vec<(f64, f64)> = traces[0]
-        .records
-        .iter()
-        .step_by(STRIDE)
-        .map(|r| (r.t, r.qd[arm][j].to_degrees()))
-        .collect();
-    for (i, t) in traces.iter().enumerate() {
-        let pts: Vec<(f64, f64)> = t
-            .records
-            .iter()
+    let angle = |t: &Trace, plan: bool| -> Vec<(f64, f64)> {
+        (0..t.records.len())
             .step_by(STRIDE)
-            .map(|r| (r.t, r.q[arm][j].to_degrees()))
-            .collect();
+            .filter_map(|k| {
+                let q = if plan { t.qd(k, arm) } else { t.q(k, arm) };
+                q.get(j).map(|x| (t.records[k].t, x.to_degrees()))
+            })
+            .collect()
+    };
+    let plan = angle(traces[0], true);
+    for (i, t) in traces.iter().enumerate() {
+        let pts = angle(t, false);
         for p in pts.iter().chain(&plan) {
             lo = lo.min(p.1);
             hi = hi.max(p.1);
@@ -219,49 +217,58 @@ fn joint(traces: &[&Trace], path: &Path, title: &str) -> Result<(), String> {
     )
 }
 
-fn base(arm: usize) -> BasePose {
-    if arm == 0 {
-        BasePose::ARM1
-    } else {
-        BasePose::ARM2
-    }
-}
-
-/// The arm as a chain in the top view: base, shoulder (frame 1), elbow (frames 2, 3), wrist
-/// centre (frame 6).
-fn chain(arm: usize, q: &[f64; 6]) -> Vec<Vec3> {
-    let f = frames(&base(arm), q);
-    [0, 1, 2, 3, 6].iter().map(|&i| f.origin[i]).collect()
-}
+/// One traced path of the top view: legend, elbow points, end points.
+type ArmPath = (String, Vec<(f64, f64)>, Vec<(f64, f64)>);
 
 fn top_view(traces: &[&Trace], path: &Path, title: &str) -> Result<(), String> {
-    let Some((arm, _)) = traces.iter().find_map(|t| t.scenario.moving()) else {
+    let Some(first) = traces.iter().find(|t| t.scenario.moving().is_some()) else {
         return Ok(());
     };
-    let other = 1 - arm;
+    let world = &first.world;
+    // The arms any run of the group moves; the first is the one the paper's figures follow.
+    let mut movers: Vec<usize> = Vec::new();
+    for t in traces {
+        for m in &t.scenario.motions {
+            if !movers.contains(&m.arm) {
+                movers.push(m.arm);
+            }
+        }
+    }
     // World x to the right and y up, z out of the page: a true view from above, in which
     // clockwise on the page is clockwise seen from above.
     let xy = |p: &Vec3| (p.x, p.y);
-    let mut paths = Vec::new();
-    for t in traces {
-        let mut elbow = Vec::new();
-        let mut wrist = Vec::new();
-        for r in t.records.iter().step_by(STRIDE) {
-            let c = chain(arm, &r.q[arm]);
-            elbow.push(xy(&c[3]));
-            wrist.push(xy(&c[4]));
+    let mut paths: Vec<ArmPath> = Vec::new();
+    for &arm in &movers {
+        let (ie, iw) = world.traced_points(arm);
+        let label = |t: &Trace| {
+            if movers.len() > 1 {
+                format!("{} (arm {})", t.scenario.title, arm + 1)
+            } else {
+                t.scenario.title.clone()
+            }
+        };
+        for t in traces {
+            let mut elbow = Vec::new();
+            let mut end = Vec::new();
+            for k in (0..t.records.len()).step_by(STRIDE) {
+                let c = t.world.skeleton(arm, t.q(k, arm));
+                if let (Some(e), Some(w)) = (c.get(ie), c.get(iw)) {
+                    elbow.push(xy(e));
+                    end.push(xy(w));
+                }
+            }
+            paths.push((label(t), elbow, end));
         }
-        paths.push((t.scenario.title.clone(), elbow, wrist));
     }
-    let still: Vec<(f64, f64)> = chain(other, &traces[0].scenario.q0[other])
-        .iter()
-        .map(xy)
-        .collect();
-    let mover0: Vec<(f64, f64)> = chain(arm, &traces[0].scenario.q0[arm])
-        .iter()
-        .map(xy)
-        .collect();
-    let mut all: Vec<(f64, f64)> = still.iter().chain(&mover0).copied().collect();
+    let start_pose = |arm: usize| -> Vec<(f64, f64)> {
+        world
+            .skeleton(arm, &first.scenario.q0[arm])
+            .iter()
+            .map(xy)
+            .collect()
+    };
+    let starts: Vec<(usize, Vec<(f64, f64)>)> = (0..2).map(|a| (a, start_pose(a))).collect();
+    let mut all: Vec<(f64, f64)> = starts.iter().flat_map(|(_, s)| s.iter().copied()).collect();
     for (_, e, w) in &paths {
         all.extend(e.iter().chain(w));
     }
@@ -299,20 +306,21 @@ fn top_view(traces: &[&Trace], path: &Path, title: &str) -> Result<(), String> {
         .label_style(("sans-serif", 15))
         .draw()
         .map_err(err)?;
-    let grey = RGBColor(90, 90, 90);
-    chart
-        .draw_series(LineSeries::new(still.clone(), grey.stroke_width(6)))
-        .map_err(err)?
-        .label(format!("arm {} (start pose)", other + 1))
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], grey.stroke_width(6)));
-    let light = RGBColor(170, 170, 170);
-    chart
-        .draw_series(LineSeries::new(mover0, light.stroke_width(4)))
-        .map_err(err)?
-        .label(format!("arm {} (start pose)", arm + 1))
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], light.stroke_width(4)));
+    // Still arms dark and wide, moving arms' start poses light.
+    for (a, pts) in starts {
+        let (c, w) = if movers.contains(&a) {
+            (RGBColor(170, 170, 170), 4)
+        } else {
+            (RGBColor(90, 90, 90), 6)
+        };
+        chart
+            .draw_series(LineSeries::new(pts, c.stroke_width(w)))
+            .map_err(err)?
+            .label(format!("arm {} (start pose)", a + 1))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(w)));
+    }
     for a in 0..2 {
-        let o = base(a).origin();
+        let o = world.base_pose(a).trans;
         chart
             .draw_series(std::iter::once(Circle::new(xy(&o), 6, BLACK.filled())))
             .map_err(err)?;
@@ -326,10 +334,11 @@ fn top_view(traces: &[&Trace], path: &Path, title: &str) -> Result<(), String> {
     }
     for (i, (name, elbow, wrist)) in paths.into_iter().enumerate() {
         let c = COLORS[i % COLORS.len()];
+        let end = world.end_label(movers[i / traces.len().max(1)]);
         chart
             .draw_series(LineSeries::new(wrist, c.stroke_width(2)))
             .map_err(err)?
-            .label(format!("{name}: wrist centre"))
+            .label(format!("{name}: {end}"))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(2)));
         chart
             .draw_series(DashedLineSeries::new(elbow, 6, 4, c.stroke_width(1)))

@@ -1,7 +1,6 @@
 //! What a run is judged on: the summary numbers, the CSV and the printed table.
 
-use crate::sim::Trace;
-use dual_arm_guard::robot::puma560::DOF;
+use crate::sim::{Signal, Trace};
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::Path;
@@ -85,8 +84,11 @@ pub struct Summary {
     pub min_time: f64,
     /// Whether the arms touched at any step.
     pub collision: bool,
-    /// Links `(arm 1, arm 2)` at the first contact, or at the minimum distance.
+    /// Links `(arm 1, arm 2)` at the first contact, or at the minimum distance (the guard's
+    /// numbering, see [`crate::sim::Record::links`]).
     pub links: (u8, u8),
+    /// The same two bodies by name: link names (`link2` … for the PUMA), or an obstacle's.
+    pub link_names: (String, String),
     /// Time of the first contact (s).
     pub first_contact: Option<f64>,
     /// Local minima of the distance below `d0` (with [`MINIMUM_HYSTERESIS`]).
@@ -111,7 +113,11 @@ pub struct Summary {
     /// Communication step (s).
     pub comm_step: f64,
     /// Joints beyond their limits at any time, per arm (bit `i` for joint `i + 1`).
-    pub limit_mask: [u8; 2],
+    pub limit_mask: [u64; 2],
+    /// Joints of arm 1 and arm 2.
+    pub dof: [usize; 2],
+    /// Smallest distance of either arm to an obstacle of the cell (m); `+∞` without obstacles.
+    pub obstacle_min: f64,
 }
 
 impl Summary {
@@ -128,17 +134,17 @@ impl Summary {
                 (0, f64::INFINITY),
                 |acc, (i, v)| if v < acc.1 { (i, v) } else { acc },
             );
-        let first = r.iter().find(|x| x.contact);
-        let last = r.last().expect("a run has at least one record");
+        let first = r.iter().position(|x| x.contact);
+        let last = r.len().saturating_sub(1);
         let final_error = (0..2)
-            .flat_map(|a| (0..DOF).map(move |j| (a, j)))
-            .map(|(a, j)| (last.q[a][j] - last.qd[a][j]).abs())
+            .flat_map(|a| trace.q(last, a).iter().zip(trace.qd(last, a)))
+            .map(|(q, qd)| (q - qd).abs())
             .fold(0.0, f64::max);
         let n = trace.guard_times.len().max(1) as f64;
         let window = (REST_WINDOW / sc.dt).round() as usize;
-        let at_rest = r[r.len().saturating_sub(window)..]
-            .iter()
-            .all(|x| x.dq.iter().flatten().all(|v| v.abs() < REST_SPEED));
+        let at_rest = (r.len().saturating_sub(window)..r.len())
+            .all(|k| (0..2).all(|a| trace.dq(k, a).iter().all(|v| v.abs() < REST_SPEED)));
+        let at = first.unwrap_or(imin);
         // The force as sampled: between samples the held value would hide a swing.
         let forces: Vec<f64> = r
             .iter()
@@ -151,8 +157,9 @@ impl Summary {
             min_distance: dmin,
             min_time: r[imin].t,
             collision: first.is_some(),
-            links: first.map_or(r[imin].links, |x| x.links),
-            first_contact: first.map(|x| x.t),
+            links: r[at].links,
+            link_names: trace.body_names(at),
+            first_contact: first.map(|k| r[k].t),
             oscillations: local_minima(&d, sc.guard.d0, MINIMUM_HYSTERESIS).len(),
             final_error,
             at_rest,
@@ -169,6 +176,8 @@ impl Summary {
             guard_max: trace.guard_times.iter().copied().fold(0.0, f64::max),
             comm_step: sc.steps_per_sample() as f64 * sc.dt,
             limit_mask: trace.limit_mask,
+            dof: trace.dof,
+            obstacle_min: r.iter().map(|x| x.d_obstacle).fold(f64::INFINITY, f64::min),
         }
     }
 }
@@ -178,7 +187,7 @@ pub fn table(rows: &[Summary]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{:<17} {:>5} {:>6} {:>9} {:>7} {:>9} {:>7} {:>5} {:>9} {:>4} {:>8} {:>6} {:>9} {:>8} {:>8} {:>6}",
+        "{:<17} {:>5} {:>6} {:>9} {:>7} {:>9} {:>7} {:>5} {:>9} {:>4} {:>8} {:>6} {:>9} {:>8} {:>8} {:>13} {:>9}  {}",
         "run",
         "guard",
         "comm",
@@ -194,7 +203,9 @@ pub fn table(rows: &[Summary]) -> String {
         "step[us]",
         "p99[us]",
         "max[us]",
-        "limits"
+        "limits",
+        "obst[mm]",
+        "bodies"
     );
     for r in rows {
         let collision = match r.first_contact {
@@ -204,11 +215,17 @@ pub fn table(rows: &[Summary]) -> String {
         let limits = if r.limit_mask == [0, 0] {
             "ok".to_string()
         } else {
-            format!("{:06b}/{:06b}", r.limit_mask[0], r.limit_mask[1])
+            format!(
+                "{:0w1$b}/{:0w2$b}",
+                r.limit_mask[0],
+                r.limit_mask[1],
+                w1 = r.dof[0],
+                w2 = r.dof[1]
+            )
         };
         let _ = writeln!(
             s,
-            "{:<17} {:>5} {:>4}ms {:>9.1} {:>7.3} {:>9} {:>3}-{:<3} {:>5} {:>9.2} {:>4} {:>8.1} {:>6} {:>9.1} {:>8.1} {:>8.1} {:>6}",
+            "{:<17} {:>5} {:>4}ms {:>9.1} {:>7.3} {:>9} {:>3}-{:<3} {:>5} {:>9.2} {:>4} {:>8.1} {:>6} {:>9.1} {:>8.1} {:>8.1} {:>13} {:>9}  {} - {}",
             r.name,
             if r.guarded { "on" } else { "off" },
             (r.comm_step * 1e3).round(),
@@ -226,6 +243,13 @@ pub fn table(rows: &[Summary]) -> String {
             r.guard_p99 * 1e6,
             r.guard_max * 1e6,
             limits,
+            if r.obstacle_min.is_finite() {
+                format!("{:.1}", r.obstacle_min * 1e3)
+            } else {
+                "-".into()
+            },
+            r.link_names.0,
+            r.link_names.1,
         );
     }
     s
@@ -234,33 +258,37 @@ pub fn table(rows: &[Summary]) -> String {
 /// Writes a run's CSV: one row per integration step.
 ///
 /// Columns: `t`; for arm `a` in 1, 2: `q{a}_{j}`, `dq{a}_{j}`, `qd{a}_{j}`, `tau_cmd{a}_{j}`,
-/// `dtau{a}_{j}` (j = 1..6; rad, rad/s, N·m); then the guard's `d`, `link1`, `link2`, `force`,
+/// `dtau{a}_{j}` (j = 1..n of that arm; rad, rad/s, N·m); then the guard's `d`, `link1`, `link2`, `force`,
 /// `collision`, `sampled` (1 where the guard was called with this row's q, dq), `applied` (1 if
-/// `Δτ` enters the plant), and the monitor's `d_true`, `contact`. `dtau` is the guard's output
+/// `Δτ` enters the plant), and the monitor's `d_true`, `contact` (arm to arm), and for a cell
+/// with obstacles `d_obstacle` (either arm to the nearest obstacle). `dtau` is the guard's output
 /// held since its last sample, so with `applied = 0` it is what the guard *would* have added.
 pub fn write_csv(trace: &Trace, path: &Path) -> Result<(), String> {
     let f = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut w = std::io::BufWriter::new(f);
     let mut head = String::from("t");
     for a in 1..=2 {
-        for name in ["q", "dq", "qd", "tau_cmd", "dtau"] {
-            for j in 1..=DOF {
-                let _ = write!(head, ",{name}{a}_{j}");
+        for s in Signal::ALL {
+            for j in 1..=trace.dof[a - 1] {
+                let _ = write!(head, ",{}{a}_{j}", s.column());
             }
         }
     }
     head.push_str(",d,link1,link2,force,collision,sampled,applied,d_true,contact");
+    let obstacles = trace.world.monitor_obstacles.is_some();
+    if obstacles {
+        head.push_str(",d_obstacle");
+    }
     let io = |e: std::io::Error| format!("{}: {e}", path.display());
     writeln!(w, "{head}").map_err(io)?;
     let applied = trace.scenario.guard.apply as u8;
     let mut line = String::with_capacity(1600);
-    for r in &trace.records {
+    for (k, r) in trace.records.iter().enumerate() {
         line.clear();
         let _ = write!(line, "{}", r.t);
         for a in 0..2 {
-            let dtau = if a == 0 { r.guard.dtau1 } else { r.guard.dtau2 };
-            for v in [r.q[a], r.dq[a], r.qd[a], r.tau_cmd[a], dtau] {
-                for x in v {
+            for s in Signal::ALL {
+                for x in trace.signal(s, k, a) {
                     let _ = write!(line, ",{x:e}");
                 }
             }
@@ -279,6 +307,9 @@ pub fn write_csv(trace: &Trace, path: &Path) -> Result<(), String> {
             r.d_true,
             r.contact as u8
         );
+        if obstacles {
+            let _ = write!(line, ",{:e}", r.d_obstacle);
+        }
         writeln!(w, "{line}").map_err(io)?;
     }
     w.flush().map_err(io)

@@ -4,41 +4,61 @@
 use crate::{GuardBackend, GuardSample};
 use dual_arm_guard::guard::{self, Data, GuardConfig, Model};
 
-/// The guard called in-process through [`guard::step`].
+/// The guard called in-process through [`guard::step_into`].
 pub struct RustGuard {
     model: Model,
     data: Data,
 }
 
 impl RustGuard {
-    /// A guard instance for `config`.
+    /// A guard instance for the PUMA cell with `config`.
     pub fn new(config: &GuardConfig) -> Result<Self, String> {
-        let model = Model::new(*config).map_err(|e| e.to_string())?;
+        Ok(Self::with_model(
+            Model::new(*config).map_err(|e| e.to_string())?,
+        ))
+    }
+
+    /// A guard instance for any cell's model.
+    pub fn with_model(model: Model) -> Self {
         let data = Data::new(&model);
-        Ok(Self { model, data })
+        Self { model, data }
     }
 }
 
 impl GuardBackend for RustGuard {
+    fn dof(&self) -> [usize; 2] {
+        [self.model.dof(0), self.model.dof(1)]
+    }
+
     fn step(
         &mut self,
         _t: f64,
         dt: f64,
-        q1: &[f64; 6],
-        dq1: &[f64; 6],
-        q2: &[f64; 6],
-        dq2: &[f64; 6],
-    ) -> Result<GuardSample, String> {
-        let out = guard::step(&self.model, &mut self.data, dt, q1, dq1, q2, dq2)
-            .map_err(|e| e.to_string())?;
-        Ok(GuardSample {
-            dtau1: out.dtau1,
-            dtau2: out.dtau2,
-            distance: out.distance,
-            link1: out.link1,
-            link2: out.link2,
-            force: out.repulsion.force,
-            collision: out.collision,
-        })
+        q1: &[f64],
+        dq1: &[f64],
+        q2: &[f64],
+        dq2: &[f64],
+        out: &mut GuardSample,
+    ) -> Result<(), String> {
+        let o = guard::step_into(
+            &self.model,
+            &mut self.data,
+            dt,
+            q1,
+            dq1,
+            q2,
+            dq2,
+            &mut out.dtau1,
+            &mut out.dtau2,
+        )
+        .map_err(|e| e.to_string())?;
+        out.scalars = crate::GuardScalars {
+            distance: o.distance,
+            link1: o.link1,
+            link2: o.link2,
+            force: o.repulsion.force,
+            collision: o.collision,
+        };
+        Ok(())
     }
 }

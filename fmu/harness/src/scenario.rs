@@ -16,22 +16,33 @@
 //! | --- | --- |
 //! | `name`, `group`, `title` | identifiers: the CSV is `<name>.csv`; `group` (a string or a list) names the charts a run is drawn on |
 //! | `duration`, `dt` | simulated time and integration step (s) |
-//! | `arm1_deg`, `arm2_deg` | each arm's initial (and held) joint angles |
-//! | `motions` | list of `{arm: 1|2, joint: 1..6, from_deg, to_deg, start, end, profile}` |
-//! | `controller` | `{kp: [6], kd: [6]}`, the same for both arms (N·m/rad, N·m·s/rad) |
+//! | `cell` | optional: a cell file (path relative to the scenario file); without it, the paper's two PUMA 560s |
+//! | `arm1_deg`, `arm2_deg` | each arm's initial (and held) joint angles, one per joint of that arm |
+//! | `motions` | list of `{arm: 1|2, joint: 1..n, from_deg, to_deg, start, end, profile}` |
+//! | `controller` | `{kp: [n], kd: [n]}` for both arms, or `{arm1: {kp, kd}, arm2: {kp, kd}}` (N·m/rad, N·m·s/rad) |
 //! | `guard` | `{apply, k: [k1,k2,k3], d0, force_cap, ddf_time_constant, mass_ratio_limit (optional, default 0.5), comm_step}` |
-//! | `friction` | whether the plant includes the drives' joint friction |
+//! | `friction` | PUMA only: whether the plant includes the drives' joint friction |
+//! | `viscous` | cell arms only, optional: viscous joint friction `[n]` (N·m·s/rad) for both arms, default none |
+//!
+//! The joint counts are checked against the robots when a run starts ([`Scenario::check_dof`]).
 //!
 //! `profile` is `"ramp"` (constant velocity from `start` to `end`, the team's choice for
 //! scenario A) or `"quintic"` (zero velocity and acceleration at both ends).
 
 use dual_arm_guard::guard::{Gains, GuardConfig};
-use dual_arm_guard::robot::puma560::DOF;
 use serde_json::{Map, Value};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// The paper's scenarios as shipped with the harness (`scenarios/paper.json`).
 pub const PAPER_JSON: &str = include_str!("../scenarios/paper.json");
+
+/// The UR5 cell's scenario as shipped with the harness (`scenarios/ur5_pair.json`).
+pub const UR5_PAIR_JSON: &str = include_str!("../scenarios/ur5_pair.json");
+
+/// The folder of the shipped scenario files, against which their `cell` paths resolve.
+pub fn shipped_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios")
+}
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
@@ -49,7 +60,7 @@ pub enum Profile {
 pub struct Motion {
     /// Arm index, 0 or 1.
     pub arm: usize,
-    /// Joint index, 0..6.
+    /// Joint index, from 0.
     pub joint: usize,
     /// Start angle (rad).
     pub from: f64,
@@ -88,12 +99,12 @@ impl Motion {
 }
 
 /// Joint-space PD gains of the tracking controller, per joint.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ControllerGains {
     /// Stiffness (N·m/rad).
-    pub kp: [f64; DOF],
+    pub kp: Vec<f64>,
     /// Damping (N·m·s/rad).
-    pub kd: [f64; DOF],
+    pub kd: Vec<f64>,
 }
 
 /// How the guard is put in the loop.
@@ -129,31 +140,91 @@ pub struct Scenario {
     pub duration: f64,
     /// Integration step (s).
     pub dt: f64,
+    /// The cell file, resolved; `None` for the paper's PUMA 560 cell.
+    pub cell: Option<PathBuf>,
     /// Initial joint angles of both arms (rad); joints without a motion hold them.
-    pub q0: [[f64; DOF]; 2],
+    pub q0: [Vec<f64>; 2],
     /// Planned joint motions.
     pub motions: Vec<Motion>,
-    /// Tracking controller gains (both arms).
-    pub controller: ControllerGains,
+    /// Tracking controller gains of arm 1 and arm 2.
+    pub controller: [ControllerGains; 2],
     /// The guard's parameters.
     pub guard: GuardParams,
-    /// Whether the plant includes joint friction.
+    /// Whether the PUMA plant includes its drives' joint friction.
     pub friction: bool,
+    /// Viscous joint friction of cell arms (N·m·s/rad per joint, both arms); empty for none.
+    pub viscous: Vec<f64>,
 }
 
 impl Scenario {
     /// The planned angles, velocities and accelerations of both arms at `t`.
-    pub fn plan(&self, t: f64) -> [[[f64; DOF]; 2]; 3] {
-        let mut q = self.q0;
-        let mut dq = [[0.0; DOF]; 2];
-        let mut ddq = [[0.0; DOF]; 2];
+    pub fn plan(&self, t: f64) -> [[Vec<f64>; 2]; 3] {
+        let zeros = || self.q0.clone().map(|q| vec![0.0; q.len()]);
+        let (mut q, mut dq, mut ddq) = (self.q0.clone(), zeros(), zeros());
+        self.plan_into(t, &mut q, &mut dq);
         for m in &self.motions {
-            let (a, v, acc) = m.eval(t);
-            q[m.arm][m.joint] = a;
-            dq[m.arm][m.joint] = v;
-            ddq[m.arm][m.joint] = acc;
+            if let Some(x) = ddq[m.arm].get_mut(m.joint) {
+                *x = m.eval(t).2;
+            }
         }
         [q, dq, ddq]
+    }
+
+    /// The planned angles and velocities of both arms at `t` into `q`, `dq` (each arm's
+    /// vectors of its joint count), without allocating. Motions of joints the arm does not
+    /// have are skipped ([`Scenario::check_dof`] refuses them first).
+    pub fn plan_into(&self, t: f64, q: &mut [Vec<f64>; 2], dq: &mut [Vec<f64>; 2]) {
+        for a in 0..2 {
+            q[a].copy_from_slice(&self.q0[a]);
+            dq[a].fill(0.0);
+        }
+        for m in &self.motions {
+            let (x, v, _) = m.eval(t);
+            if let (Some(qa), Some(va)) = (q[m.arm].get_mut(m.joint), dq[m.arm].get_mut(m.joint)) {
+                *qa = x;
+                *va = v;
+            }
+        }
+    }
+
+    /// Whether the run's vectors fit arms of `dof` joints: the initial poses, the gains, the
+    /// motions' joints and the viscous friction.
+    pub fn check_dof(&self, dof: [usize; 2]) -> Result<(), String> {
+        for a in 0..2 {
+            let n = dof[a];
+            let c = &self.controller[a];
+            for (what, len) in [
+                ("initial pose", self.q0[a].len()),
+                ("kp", c.kp.len()),
+                ("kd", c.kd.len()),
+            ] {
+                if len != n {
+                    return Err(format!(
+                        "{}: arm {} has {n} joints, its {what} has {len}",
+                        self.name,
+                        a + 1
+                    ));
+                }
+            }
+            if !self.viscous.is_empty() && self.viscous.len() != n {
+                return Err(format!(
+                    "{}: arm {} has {n} joints, 'viscous' has {}",
+                    self.name,
+                    a + 1,
+                    self.viscous.len()
+                ));
+            }
+        }
+        if let Some(m) = self.motions.iter().find(|m| m.joint >= dof[m.arm]) {
+            return Err(format!(
+                "{}: a motion drives joint {} of arm {}, which has {} joints",
+                self.name,
+                m.joint + 1,
+                m.arm + 1,
+                dof[m.arm]
+            ));
+        }
+        Ok(())
     }
 
     /// Number of integration steps.
@@ -185,19 +256,30 @@ impl Scenario {
     }
 }
 
-/// Reads a scenario file.
+/// Reads a scenario file; its `cell` paths are relative to the file's folder.
 pub fn load(path: &Path) -> Result<Vec<Scenario>, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    parse(&text).map_err(|e| format!("{}: {e}", path.display()))
+    let dir = path.parent().unwrap_or(Path::new("."));
+    parse_in(&text, dir).map_err(|e| format!("{}: {e}", path.display()))
 }
 
-/// The scenarios shipped with the harness.
+/// The paper's scenarios shipped with the harness.
 pub fn paper() -> Vec<Scenario> {
-    parse(PAPER_JSON).expect("scenarios/paper.json is valid")
+    parse_in(PAPER_JSON, &shipped_dir()).expect("scenarios/paper.json is valid")
 }
 
-/// Parses a scenario file's text.
+/// The UR5 cell's scenarios shipped with the harness (the cell file is read when a run starts).
+pub fn ur5_pair() -> Vec<Scenario> {
+    parse_in(UR5_PAIR_JSON, &shipped_dir()).expect("scenarios/ur5_pair.json is valid")
+}
+
+/// Parses a scenario file's text, `cell` paths relative to the current directory.
 pub fn parse(text: &str) -> Result<Vec<Scenario>, String> {
+    parse_in(text, Path::new("."))
+}
+
+/// Parses a scenario file's text, `cell` paths relative to `dir`.
+pub fn parse_in(text: &str, dir: &Path) -> Result<Vec<Scenario>, String> {
     let root: Value = serde_json::from_str(text).map_err(|e| e.to_string())?;
     let defaults = root
         .get("defaults")
@@ -211,7 +293,7 @@ pub fn parse(text: &str) -> Result<Vec<Scenario>, String> {
     for (i, run) in runs.iter().enumerate() {
         let mut merged = defaults.clone();
         merge(&mut merged, run);
-        let sc = from_value(&merged).map_err(|e| format!("run {}: {e}", i + 1))?;
+        let sc = from_value(&merged, dir).map_err(|e| format!("run {}: {e}", i + 1))?;
         if out.iter().any(|o: &Scenario| o.name == sc.name) {
             return Err(format!("run {}: duplicate name '{}'", i + 1, sc.name));
         }
@@ -246,19 +328,39 @@ fn text(v: &Value, key: &str) -> Result<String, String> {
 }
 
 fn array<const N: usize>(v: &Value, key: &str) -> Result<[f64; N], String> {
+    let a = vector(v, key)?;
+    a.try_into()
+        .map_err(|_| format!("'{key}' must be an array of {N} numbers"))
+}
+
+/// A non-empty array of finite numbers of any length (joint vectors: the robot fixes the length).
+fn vector(v: &Value, key: &str) -> Result<Vec<f64>, String> {
     let a = v
         .get(key)
         .and_then(Value::as_array)
-        .filter(|a| a.len() == N)
-        .ok_or_else(|| format!("'{key}' must be an array of {N} numbers"))?;
-    let mut out = [0.0; N];
-    for (o, x) in out.iter_mut().zip(a) {
-        *o = x
-            .as_f64()
-            .filter(|x| x.is_finite())
-            .ok_or_else(|| format!("'{key}' must hold finite numbers"))?;
+        .filter(|a| !a.is_empty())
+        .ok_or_else(|| format!("'{key}' must be a non-empty array of numbers"))?;
+    a.iter()
+        .map(|x| {
+            x.as_f64()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| format!("'{key}' must hold finite numbers"))
+        })
+        .collect()
+}
+
+fn gains(c: &Value) -> Result<ControllerGains, String> {
+    let g = ControllerGains {
+        kp: vector(c, "kp")?,
+        kd: vector(c, "kd")?,
+    };
+    if g.kp.len() != g.kd.len() {
+        return Err("'kp' and 'kd' must have one entry per joint each".into());
     }
-    Ok(out)
+    if g.kp.iter().chain(&g.kd).any(|x| *x < 0.0) {
+        return Err("controller gains must be >= 0".into());
+    }
+    Ok(g)
 }
 
 fn index(v: &Value, key: &str, max: usize) -> Result<usize, String> {
@@ -270,7 +372,7 @@ fn index(v: &Value, key: &str, max: usize) -> Result<usize, String> {
         .ok_or_else(|| format!("'{key}' must be an integer in 1..={max}"))
 }
 
-fn from_value(v: &Value) -> Result<Scenario, String> {
+fn from_value(v: &Value, dir: &Path) -> Result<Scenario, String> {
     let name = text(v, "name")?;
     if name.is_empty()
         || !name
@@ -286,8 +388,13 @@ fn from_value(v: &Value) -> Result<Scenario, String> {
     if !(dt > 0.0 && duration >= dt) {
         return Err("need dt > 0 and duration >= dt".into());
     }
-    let deg = |key| array::<DOF>(v, key).map(|a| a.map(|x| x * DEG));
+    let deg = |key| vector(v, key).map(|a| a.iter().map(|x| x * DEG).collect::<Vec<_>>());
     let q0 = [deg("arm1_deg")?, deg("arm2_deg")?];
+    let cell = match v.get("cell") {
+        None | Some(Value::Null) => None,
+        Some(Value::String(p)) => Some(dir.join(p)),
+        Some(_) => return Err("'cell' must be a path".into()),
+    };
 
     let mut motions = Vec::new();
     for m in v
@@ -306,7 +413,7 @@ fn from_value(v: &Value) -> Result<Scenario, String> {
         }
         motions.push(Motion {
             arm: index(m, "arm", 2)?,
-            joint: index(m, "joint", DOF)?,
+            joint: index(m, "joint", dual_arm_guard::guard::model::MAX_ARM_DOF)?,
             from: num(m, "from_deg")? * DEG,
             to: num(m, "to_deg")? * DEG,
             start,
@@ -316,10 +423,34 @@ fn from_value(v: &Value) -> Result<Scenario, String> {
     }
 
     let c = v.get("controller").ok_or("missing 'controller'")?;
-    let controller = ControllerGains {
-        kp: array(c, "kp")?,
-        kd: array(c, "kd")?,
+    let controller = match (c.get("arm1"), c.get("arm2")) {
+        (Some(a), Some(b)) => [
+            gains(a).map_err(|e| format!("controller.arm1: {e}"))?,
+            gains(b).map_err(|e| format!("controller.arm2: {e}"))?,
+        ],
+        (None, None) => {
+            let g = gains(c).map_err(|e| format!("controller: {e}"))?;
+            [g.clone(), g]
+        }
+        _ => return Err("'controller' gives 'arm1' and 'arm2', or neither".into()),
     };
+    let friction = v.get("friction").and_then(Value::as_bool).unwrap_or(false);
+    let viscous = match v.get("viscous") {
+        None | Some(Value::Null) => Vec::new(),
+        Some(_) => vector(v, "viscous")?,
+    };
+    if viscous.iter().any(|b| *b < 0.0) {
+        return Err("'viscous' coefficients must be >= 0".into());
+    }
+    match (&cell, friction, viscous.is_empty()) {
+        (None, _, false) => {
+            return Err("'viscous' is for cell arms; the PUMA's friction is 'friction'".into())
+        }
+        (Some(_), true, _) => {
+            return Err("'friction' is the PUMA drives'; cell arms take 'viscous'".into())
+        }
+        _ => {}
+    }
     let g = v.get("guard").ok_or("missing 'guard'")?;
     let k: [f64; 3] = array(g, "k")?;
     let guard = GuardParams {
@@ -370,11 +501,13 @@ fn from_value(v: &Value) -> Result<Scenario, String> {
         name,
         duration,
         dt,
+        cell,
         q0,
         motions,
         controller,
         guard,
-        friction: v.get("friction").and_then(Value::as_bool).unwrap_or(false),
+        friction,
+        viscous,
     };
     sc.guard_config().validate().map_err(|e| e.to_string())?;
     Ok(sc)

@@ -41,10 +41,11 @@ fn compare(config: GuardConfig, fmu: &mut FmuGuard, dt: f64, samples: usize) -> 
     let model = Model::new(config).unwrap();
     let mut data = Data::new(&model);
     let (mut worst, mut pushed) = (0.0f64, false);
+    let mut s = GuardSample::new(fmu.dof());
     for k in 0..samples {
         let t = k as f64 * dt;
         let [q1, dq1, q2, dq2] = scenario_a(t);
-        let s: GuardSample = fmu.step(t, dt, &q1, &dq1, &q2, &dq2).unwrap();
+        fmu.step(t, dt, &q1, &dq1, &q2, &dq2, &mut s).unwrap();
         let o = guard::step(&model, &mut data, dt, &q1, &dq1, &q2, &dq2).unwrap();
         for (a, b) in s
             .dtau1
@@ -54,11 +55,12 @@ fn compare(config: GuardConfig, fmu: &mut FmuGuard, dt: f64, samples: usize) -> 
         {
             worst = worst.max((a - b).abs());
         }
+        let g = &s.scalars;
         worst = worst
-            .max((s.distance - o.distance).abs())
-            .max((s.force - o.repulsion.force).abs());
+            .max((g.distance - o.distance).abs())
+            .max((g.force - o.repulsion.force).abs());
         assert_eq!(
-            (s.link1, s.link2, s.collision),
+            (g.link1, g.link2, g.collision),
             (o.link1, o.link2, o.collision),
             "t = {t}"
         );

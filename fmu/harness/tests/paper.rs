@@ -26,10 +26,7 @@ fn traces() -> &'static [Trace] {
         let kind = kind();
         scenario::paper()
             .iter()
-            .map(|sc| {
-                let mut g = backend::create(&kind, &sc.guard_config()).expect("guard loads");
-                sim::run(sc, g.as_mut()).expect("run completes")
-            })
+            .map(|sc| sim::run_kind(&kind, sc).expect("run completes"))
             .collect()
     })
 }
@@ -47,8 +44,8 @@ fn a_without_guard_link2_hits_the_other_arms_forearm_near_59_deg() {
     let (t, s) = run("A_none");
     assert!(s.collision && s.min_distance == 0.0, "{s:?}");
     assert_eq!(s.links, (2, 3));
-    let first = t.records.iter().find(|r| r.contact).unwrap();
-    let angle = first.q[0][0].to_degrees();
+    let first = t.records.iter().position(|r| r.contact).unwrap();
+    let angle = t.q(first, 0)[0].to_degrees();
     assert!(
         (angle - 59.2).abs() < 1.0,
         "first contact at {angle:.2} deg"
@@ -96,21 +93,24 @@ fn a_plan_ends_inside_the_other_arm_and_the_guarded_runs_rest_at_the_force_balan
     assert!(end.collision, "the plan's end is free: {end:?}");
     // From the first contact angle (59°) on, every planned pose overlaps the other arm.
     for deg in [60.0f64, 90.0, 120.0, 150.0] {
-        let mut q1 = sc.q0[0];
+        let mut q1 = sc.q0[0].clone();
         q1[0] = deg.to_radians();
         let s = guard::distance_only(&model, &mut data, &q1, &sc.q0[1], DistanceMode::AllPairs)
             .unwrap();
         assert!(s.collision, "plan pose at {deg} deg is free");
     }
     assert!(ss.at_rest && si.at_rest, "{ss:?} {si:?}");
-    let (a, b) = (spring.records.last().unwrap(), imp.records.last().unwrap());
+    let (ka, kb) = (spring.records.len() - 1, imp.records.len() - 1);
+    let (a, b) = (spring.records[ka], imp.records[kb]);
     assert!(
         a.d_true > 0.01 && (a.d_true - b.d_true).abs() < 1e-4,
         "{a:?} {b:?}"
     );
     for arm in 0..2 {
         for j in 0..6 {
-            let diff = (a.q[arm][j] - b.q[arm][j]).abs().to_degrees();
+            let diff = (spring.q(ka, arm)[j] - imp.q(kb, arm)[j])
+                .abs()
+                .to_degrees();
             assert!(
                 diff < 0.05,
                 "arm {arm} joint {j}: rest poses differ by {diff} deg"
@@ -131,7 +131,10 @@ fn b_guard_keeps_the_arms_apart_and_bends_the_path() {
     } else {
         BasePose::ARM2
     };
-    let wrist = |t: &Trace, i: usize| frames(&base, &t.records[i].q[arm]).origin[6];
+    let wrist = |t: &Trace, i: usize| {
+        let q: &[f64; 6] = t.q(i, arm).try_into().unwrap();
+        frames(&base, q).origin[6]
+    };
     let deviation = (0..free.records.len())
         .map(|i| (wrist(free, i) - wrist(guarded, i)).norm())
         .fold(0.0, f64::max);

@@ -1,22 +1,29 @@
-//! `paper`: co-simulates the paper's scenarios (or a user's scenario file) with the guard in the
-//! loop and writes CSVs, PNG charts and a summary table into one output folder.
+//! `paper`: co-simulates the paper's scenarios and the UR5 cell's (or a user's scenario files)
+//! with the guard in the loop and writes CSVs, PNG charts and a summary table into one folder.
 
-use dual_arm_guard_harness::backend::{self, BackendKind};
+use dual_arm_guard_harness::backend::BackendKind;
 use dual_arm_guard_harness::report::{self, Summary};
-use dual_arm_guard_harness::{plot, scenario, sim};
+use dual_arm_guard_harness::world::World;
+use dual_arm_guard_harness::{backend, plot, scenario, sim};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 const USAGE: &str = "\
-paper: closed-loop co-simulation of two PUMA 560 arms with the collision guard in the loop
+paper: closed-loop co-simulation of two arms with the collision guard in the loop
 
 USAGE:
-  paper [--fmu PATH | --rust] [--out DIR] [--scenarios FILE] [--only NAME[,NAME...]]
+  paper [--fmu PATH]... [--rust-for CELL[,CELL...]] | --rust  [--out DIR] [--scenarios FILE]...
+        [--only NAME[,NAME...]]
 
-  --fmu PATH        put the FMU at PATH in the loop (through the fmi crate)
-  --rust            put the library's Rust API in the loop instead
+  --fmu PATH        put the FMU at PATH in the loop (through the fmi crate) for the runs of its
+                    cell: DualArmGuard.fmu for the PUMA runs, <cell name>.fmu for a cell's runs
+                    (repeat for several cells)
+  --rust            put the library's Rust API in the loop instead, for every run
+  --rust-for CELLS  the Rust API for the runs of these cells (DualArmGuard, ur5_pair, ...), the
+                    FMUs for the others
   --out DIR         output folder (default out/paper); created if missing
-  --scenarios FILE  scenario file (default: the shipped fmu/harness/scenarios/paper.json)
+  --scenarios FILE  scenario file (repeatable; default: the shipped fmu/harness/scenarios/paper.json
+                    and ur5_pair.json)
   --only NAMES      run only these runs (comma separated)
 
 Writes DIR/<run>.csv for every run, DIR/*.png charts and DIR/summary.txt.";
@@ -33,18 +40,21 @@ fn main() -> ExitCode {
 }
 
 fn run(args: &[String]) -> Result<(), String> {
-    let mut kind = None;
+    let mut fmus: Vec<PathBuf> = Vec::new();
+    let mut rust = false;
+    let mut rust_for: Vec<String> = Vec::new();
     let mut out = PathBuf::from("out/paper");
-    let mut file = None;
+    let mut files: Vec<PathBuf> = Vec::new();
     let mut only: Option<Vec<String>> = None;
     let mut it = args.iter();
     while let Some(a) = it.next() {
         let mut value = || it.next().cloned().ok_or(format!("{a} needs a value"));
         match a.as_str() {
-            "--fmu" => kind = Some(BackendKind::Fmu(PathBuf::from(value()?))),
-            "--rust" => kind = Some(BackendKind::Rust),
+            "--fmu" => fmus.push(PathBuf::from(value()?)),
+            "--rust" => rust = true,
+            "--rust-for" => rust_for.extend(value()?.split(',').map(str::to_string)),
             "--out" => out = PathBuf::from(value()?),
-            "--scenarios" => file = Some(PathBuf::from(value()?)),
+            "--scenarios" => files.push(PathBuf::from(value()?)),
             "--only" => only = Some(value()?.split(',').map(str::to_string).collect()),
             "-h" | "--help" => {
                 println!("{USAGE}");
@@ -53,11 +63,28 @@ fn run(args: &[String]) -> Result<(), String> {
             other => return Err(format!("unknown argument '{other}'\n\n{USAGE}")),
         }
     }
-    let kind = kind.ok_or(format!("choose a guard: --fmu PATH or --rust\n\n{USAGE}"))?;
-    let mut scenarios = match &file {
-        Some(p) => scenario::load(p)?,
-        None => scenario::paper(),
-    };
+    match (rust, fmus.is_empty() && rust_for.is_empty()) {
+        (false, true) => return Err(format!("choose a guard: --fmu PATH or --rust\n\n{USAGE}")),
+        (true, false) => {
+            return Err(format!(
+                "--rust puts the Rust API in every run: no --fmu or --rust-for with it\n\n{USAGE}"
+            ))
+        }
+        _ => {}
+    }
+    let mut scenarios = Vec::new();
+    if files.is_empty() {
+        scenarios.extend(scenario::paper());
+        scenarios.extend(scenario::ur5_pair());
+    }
+    for f in &files {
+        scenarios.extend(scenario::load(f)?);
+    }
+    for (i, s) in scenarios.iter().enumerate() {
+        if scenarios[..i].iter().any(|o| o.name == s.name) {
+            return Err(format!("two runs are named '{}'", s.name));
+        }
+    }
     if let Some(names) = &only {
         if let Some(missing) = names
             .iter()
@@ -71,9 +98,24 @@ fn run(args: &[String]) -> Result<(), String> {
 
     let mut traces = Vec::new();
     let mut rows = Vec::new();
+    let mut used: Vec<(String, String)> = Vec::new();
     for sc in &scenarios {
-        let mut guard = backend::create(&kind, &sc.guard_config())?;
-        let trace = sim::run(sc, guard.as_mut()).map_err(|e| format!("{}: {e}", sc.name))?;
+        let world = World::for_scenario(sc).map_err(|e| format!("{}: {e}", sc.name))?;
+        for w in world.model.warnings() {
+            eprintln!("paper: {}: {w}", sc.name);
+        }
+        let kind = if rust || rust_for.iter().any(|c| c == world.name()) {
+            BackendKind::Rust
+        } else {
+            BackendKind::fmu_for(&fmus, &world).map_err(|e| format!("{}: {e}", sc.name))?
+        };
+        if !used.iter().any(|(c, _)| c == world.name()) {
+            used.push((world.name().to_string(), kind.label()));
+        }
+        let mut guard =
+            backend::create(&kind, sc, &world).map_err(|e| format!("{}: {e}", sc.name))?;
+        let trace =
+            sim::run(sc, &world, guard.as_mut()).map_err(|e| format!("{}: {e}", sc.name))?;
         report::write_csv(&trace, &out.join(format!("{}.csv", sc.name)))?;
         let s = Summary::of(&trace);
         eprintln!(
@@ -85,13 +127,19 @@ fn run(args: &[String]) -> Result<(), String> {
         traces.push(trace);
     }
     let charts = plot::all(&traces, &out)?;
-    let mut text = format!("guard: {}\n\n{}", kind.label(), report::table(&rows));
+    let mut text = String::from("guard:");
+    for (cell, label) in &used {
+        text.push_str(&format!(" {label} ({cell} runs);"));
+    }
+    text.pop();
+    text.push_str(&format!("\n\n{}", report::table(&rows)));
     text.push_str(
         "\ncomm: guard communication step; d_min: smallest monitored distance; links: arm-1 link - arm-2 link \
          at first contact (else at d_min); osc: local minima of d below d0 (1 mm hysteresis); err: largest \
          |q - q_plan| of any joint at the end; rest: every joint slower than 1e-3 rad/s over the last second; \
          F_rev: sample-to-sample reversals of the guard's force by more than 1 N each way (chatter); \
-         step/p99/max: mean, 99th percentile and largest wall time of one guard call.\n\
+         step/p99/max: mean, 99th percentile and largest wall time of one guard call; limits: joints past \
+         their limits (bit i for joint i+1, arm 1/arm 2); bodies: the links (or obstacle) of `links` by name.\n\
          In A the plan's end is inside the other arm (every planned pose from 60 deg on overlaps it), so a \
          collision-free run cannot end on it: the guarded runs come to rest where the guard's push balances the \
          controller's pull.\n",
