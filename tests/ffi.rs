@@ -1713,7 +1713,10 @@ fn shipped_cells_step_as_the_rust_api_does() {
                 unsafe { dag_guard_free(h) };
             }
         }
-        assert!(pushed >= 5, "{cell}: the guard acted in only {pushed} of 60 samples");
+        assert!(
+            pushed >= 5,
+            "{cell}: the guard acted in only {pushed} of 60 samples"
+        );
         assert_eq!(model.config().d0, if dof == 6 { 0.30 } else { 0.40 });
         // Every body name of the handle is the URDF's.
         for (code, owner) in [
