@@ -279,6 +279,7 @@ pub fn test() -> Result<(), String> {
     for (src, name) in [
         ("examples/c/scenario_a.c", "scenario_a"),
         ("examples/c/error_paths.c", "error_paths"),
+        ("examples/c/cell_sweep.c", "cell_sweep"),
     ] {
         compile(
             "gcc",
@@ -309,6 +310,8 @@ pub fn test() -> Result<(), String> {
     util::run(&mut Command::new(exe("error_paths_shared")))?;
     util::run(&mut Command::new(exe("error_paths_static")))?;
     util::run(&mut Command::new(exe("scenario_a_shared")))?;
+    util::run(&mut Command::new(exe("cell_sweep_shared")))?;
+    util::run(&mut Command::new(exe("cell_sweep_static")))?;
     let mut raw = Vec::new();
     for name in ["scenario_a_shared", "scenario_a_static", "scenario_a_cpp"] {
         let out = d.examples.join(format!("{name}.raw"));
@@ -343,6 +346,7 @@ pub fn test() -> Result<(), String> {
         "scenario_a_shared",
         "scenario_a_static",
         "error_paths_shared",
+        "cell_sweep_shared",
     ] {
         util::run(
             Command::new("valgrind")
