@@ -1049,3 +1049,33 @@ fn a_packed_shipped_cell_instantiates_from_its_resources_and_equals_the_rust_api
     assert!(closest < spec.guard.d0.unwrap_or(0.3), "{closest}");
     std::fs::remove_dir_all(dir.parent().unwrap()).unwrap();
 }
+
+#[test]
+fn committed_cell_model_descriptions_match_their_tables() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut checked = 0;
+    for entry in std::fs::read_dir(root.join("cells")).unwrap() {
+        let path = entry.unwrap().path();
+        if !path.extension().is_some_and(|x| x == "toml") {
+            continue;
+        }
+        let spec = crate::cell::load(&path).unwrap();
+        let table = Table::for_cell(&spec).unwrap();
+        let xml_path = root.join(format!("modelDescription/{}.xml", model_identifier(&table)));
+        let committed = std::fs::read_to_string(&xml_path).unwrap_or_else(|e| {
+            panic!(
+                "{}: {e}: run `cargo fmu --cell {}`",
+                xml_path.display(),
+                path.display()
+            )
+        });
+        assert!(
+            committed == xml_of(&table),
+            "{} differs from the cell's variable table: run `cargo fmu --cell {}`",
+            xml_path.display(),
+            path.display()
+        );
+        checked += 1;
+    }
+    assert!(checked >= 3, "the shipped cells");
+}

@@ -905,6 +905,7 @@ impl Table {
             dof[1],
             match spec.obstacles.len() {
                 0 => String::new(),
+                1 => ", 1 fixed obstacle".to_string(),
                 n => format!(", {n} fixed obstacles"),
             }
         );

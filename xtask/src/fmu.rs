@@ -109,6 +109,12 @@ pub fn build_cell(cell_file: &Path, out_dir: &Path) -> Result<PathBuf, String> {
     )?;
     let binary = release_binary()?;
     let (xml, doc) = (xml_of(&table), documentation_html_of(&table));
+    if is_shipped(cell_file) {
+        // Committed like the PUMA's, so a change of a shipped cell's interface shows in review
+        // (a library test compares them with the tables).
+        let xml_path = root().join(format!("modelDescription/{id}.xml"));
+        std::fs::write(&xml_path, &xml).map_err(|e| format!("{}: {e}", xml_path.display()))?;
+    }
     let binary_name = format!("binaries/linux64/{id}.so");
     let mut entries: Vec<(&str, &[u8])> = vec![
         ("modelDescription.xml", xml.as_bytes()),
@@ -367,6 +373,13 @@ fn write_cell_reference(spec: &CellSpec, path: &Path) -> Result<(), String> {
         "cell '{}': none of 32 joint trajectories brings the arms within d0",
         spec.name
     ))
+}
+
+/// Whether `cell_file` is one of the shipped cells.
+fn is_shipped(cell_file: &Path) -> bool {
+    let canonical = |p: &Path| std::fs::canonicalize(p).ok();
+    let dir = canonical(&root().join("cells"));
+    dir.is_some() && canonical(cell_file).and_then(|c| c.parent().map(Path::to_path_buf)) == dir
 }
 
 /// The shipped cells: `cells/*.toml`, sorted.
