@@ -1,11 +1,12 @@
 /*
- * dual-arm-guard: real-time mutual collision guard for two PUMA 560 arms, C ABI.
+ * dual-arm-guard: real-time mutual collision guard for two robot arms (the built-in PUMA 560
+ * pair, or a cell file's arms from URDF), C ABI.
  *
  * Link with -ldual_arm_guard (pkg-config: dual_arm_guard, or dual_arm_guard-static).
  *
- * Ownership: a DagGuard comes from dag_guard_new and is released with dag_guard_free; every
- * other pointer argument is borrowed for the duration of the call only. Strings returned by
- * the library are owned by it and never freed by the caller.
+ * Ownership: a DagGuard comes from dag_guard_new or dag_guard_new_from_cell and is released
+ * with dag_guard_free; every other pointer argument is borrowed for the duration of the call
+ * only. Strings returned by the library are owned by it and never freed by the caller.
  *
  * Threads: the library has no global state (apart from a per-thread last-error message) and
  * every function is reentrant. A DagGuard is not thread-safe: use one handle per thread, or
