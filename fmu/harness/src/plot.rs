@@ -5,7 +5,9 @@
 //! * `<group>_distance.png` — monitored distance `d(t)` of each run, with `d0` (Figs. 13-14);
 //! * `<group>_joint.png` — the moving joint's angle and its plan (Fig. 12's motion);
 //! * `<group>_topview.png` — seen from above: each moving arm's elbow and wrist-centre (PUMA) or
-//!   tip (cell arm) paths in each run, a still arm at its start pose and both bases (Figs. 15-16).
+//!   tip (cell arm) paths in each run, a still arm at its start pose and both bases (Figs. 15-16);
+//!   for a cell file's arms, `<group>_sideview.png` instead (seen along +y, x to the right, z up)
+//!   when the paths span more height than width across, as arms reaching forward and down do.
 
 use crate::sim::Trace;
 use dual_arm_guard::Vec3;
@@ -63,8 +65,14 @@ pub fn all(traces: &[Trace], out: &Path) -> Result<Vec<PathBuf>, String> {
             let p = out.join(format!("{g}_joint.png"));
             joint(&members, &p, &format!("{g}: moving joint"))?;
             files.push(p);
-            let p = out.join(format!("{g}_topview.png"));
-            top_view(&members, &p, &format!("{g}: moving arm seen from above"))?;
+            let side = prefers_side_view(&members);
+            let (file, seen) = if side {
+                ("sideview", "from the side")
+            } else {
+                ("topview", "from above")
+            };
+            let p = out.join(format!("{g}_{file}.png"));
+            top_view(&members, &p, &format!("{g}: moving arms seen {seen}"), side)?;
             files.push(p);
         }
     }
@@ -220,7 +228,32 @@ fn joint(traces: &[&Trace], path: &Path, title: &str) -> Result<(), String> {
 /// One traced path of the top view: legend, elbow points, end points.
 type ArmPath = (String, Vec<(f64, f64)>, Vec<(f64, f64)>);
 
-fn top_view(traces: &[&Trace], path: &Path, title: &str) -> Result<(), String> {
+/// Whether the moving arms' traced points (elbow, wrist or tip) span more in z than in y over
+/// the runs (then the paths are best seen from the side).
+fn prefers_side_view(traces: &[&Trace]) -> bool {
+    // The paper's PUMA figures are top views, whatever the paths do.
+    if traces.iter().any(|t| !t.world.from_cell_file) {
+        return false;
+    }
+    let (mut lo, mut hi) = (Vec3::repeat(f64::INFINITY), Vec3::repeat(f64::NEG_INFINITY));
+    for t in traces {
+        let arms: Vec<usize> = t.scenario.motions.iter().map(|m| m.arm).collect();
+        for k in (0..t.records.len()).step_by(STRIDE * 10) {
+            for &a in &arms {
+                let c = t.world.skeleton(a, t.q(k, a));
+                let (ie, iw) = t.world.traced_points(a);
+                for p in [c.get(ie), c.get(iw)].into_iter().flatten() {
+                    lo = lo.inf(p);
+                    hi = hi.sup(p);
+                }
+            }
+        }
+    }
+    let span = hi - lo;
+    span.z > span.y
+}
+
+fn top_view(traces: &[&Trace], path: &Path, title: &str, side: bool) -> Result<(), String> {
     let Some(first) = traces.iter().find(|t| t.scenario.moving().is_some()) else {
         return Ok(());
     };
@@ -236,7 +269,7 @@ fn top_view(traces: &[&Trace], path: &Path, title: &str) -> Result<(), String> {
     }
     // World x to the right and y up, z out of the page: a true view from above, in which
     // clockwise on the page is clockwise seen from above.
-    let xy = |p: &Vec3| (p.x, p.y);
+    let xy = |p: &Vec3| (p.x, if side { p.z } else { p.y });
     let mut paths: Vec<ArmPath> = Vec::new();
     for &arm in &movers {
         let (ie, iw) = world.traced_points(arm);
@@ -302,7 +335,7 @@ fn top_view(traces: &[&Trace], path: &Path, title: &str) -> Result<(), String> {
     chart
         .configure_mesh()
         .x_desc("world x [m]")
-        .y_desc("world y [m]")
+        .y_desc(if side { "world z [m]" } else { "world y [m]" })
         .label_style(("sans-serif", 15))
         .draw()
         .map_err(err)?;
@@ -320,14 +353,14 @@ fn top_view(traces: &[&Trace], path: &Path, title: &str) -> Result<(), String> {
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(w)));
     }
     for a in 0..2 {
-        let o = world.base_pose(a).trans;
+        let o = xy(&world.base_pose(a).trans);
         chart
-            .draw_series(std::iter::once(Circle::new(xy(&o), 6, BLACK.filled())))
+            .draw_series(std::iter::once(Circle::new(o, 6, BLACK.filled())))
             .map_err(err)?;
         chart
             .draw_series(std::iter::once(Text::new(
                 format!("base {}", a + 1),
-                (o.x + 0.02, o.y - 0.02),
+                (o.0 + 0.02, o.1 - 0.02),
                 ("sans-serif", 16),
             )))
             .map_err(err)?;

@@ -155,7 +155,7 @@ fn charts_of_the_ur5_runs_are_non_empty_pngs() {
     let dir = std::env::temp_dir().join(format!("dual-arm-guard-ur5-plots-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let files = plot::all(rust_traces(), &dir).unwrap();
-    for name in ["UR5_distance.png", "UR5_joint.png", "UR5_topview.png"] {
+    for name in ["UR5_distance.png", "UR5_joint.png", "UR5_sideview.png"] {
         assert!(files.iter().any(|f| f.ends_with(name)), "{name} missing");
     }
     for f in &files {

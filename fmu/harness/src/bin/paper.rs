@@ -142,7 +142,8 @@ fn run(args: &[String]) -> Result<(), String> {
          their limits (bit i for joint i+1, arm 1/arm 2); bodies: the links (or obstacle) of `links` by name.\n\
          In A the plan's end is inside the other arm (every planned pose from 60 deg on overlaps it), so a \
          collision-free run cannot end on it: the guarded runs come to rest where the guard's push balances the \
-         controller's pull.\n",
+         controller's pull. The same holds for UR5: the plan's end puts the two forearms into each other; \
+         obst: the arms' smallest clearance to the cell's obstacles (the table).\n",
     );
     text.push_str("\nfiles:\n");
     for t in &traces {
