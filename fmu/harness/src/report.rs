@@ -187,7 +187,7 @@ pub fn table(rows: &[Summary]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{:<17} {:>5} {:>6} {:>9} {:>7} {:>9} {:>7} {:>5} {:>9} {:>4} {:>8} {:>6} {:>9} {:>8} {:>8} {:>13} {:>9}  {}",
+        "{:<17} {:>5} {:>6} {:>9} {:>7} {:>9} {:>7} {:>5} {:>9} {:>4} {:>8} {:>6} {:>9} {:>8} {:>8} {:>13} {:>9}  bodies",
         "run",
         "guard",
         "comm",
@@ -205,7 +205,6 @@ pub fn table(rows: &[Summary]) -> String {
         "max[us]",
         "limits",
         "obst[mm]",
-        "bodies"
     );
     for r in rows {
         let collision = match r.first_contact {

@@ -190,8 +190,7 @@ impl Scenario {
     /// Whether the run's vectors fit arms of `dof` joints: the initial poses, the gains, the
     /// motions' joints and the viscous friction.
     pub fn check_dof(&self, dof: [usize; 2]) -> Result<(), String> {
-        for a in 0..2 {
-            let n = dof[a];
+        for (a, &n) in dof.iter().enumerate() {
             let c = &self.controller[a];
             for (what, len) in [
                 ("initial pose", self.q0[a].len()),
