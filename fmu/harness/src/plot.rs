@@ -72,7 +72,19 @@ pub fn all(traces: &[Trace], out: &Path) -> Result<Vec<PathBuf>, String> {
                 ("topview", "from above")
             };
             let p = out.join(format!("{g}_{file}.png"));
-            top_view(&members, &p, &format!("{g}: moving arms seen {seen}"), side)?;
+            let two = members
+                .iter()
+                .any(|t| t.scenario.motions.iter().any(|m| m.arm == 0))
+                && members
+                    .iter()
+                    .any(|t| t.scenario.motions.iter().any(|m| m.arm == 1));
+            let arms = if two { "arms" } else { "arm" };
+            top_view(
+                &members,
+                &p,
+                &format!("{g}: moving {arms} seen {seen}"),
+                side,
+            )?;
             files.push(p);
         }
     }

@@ -534,6 +534,49 @@ mod tests {
         }
     }
 
+    const SEVEN_AND_SIX: &str = r#"{
+      "runs": [ {
+        "name": "x", "cell": "c.toml", "duration": 1, "dt": 0.001,
+        "arm1_deg": [0, 0, 0, 0, 0, 0, 0], "arm2_deg": [0, 0, 0, 0, 0, 0],
+        "motions": [ { "arm": 1, "joint": 7, "from_deg": 0, "to_deg": 90, "start": 0, "end": 1, "profile": "ramp" } ],
+        "controller": { "arm1": { "kp": [1, 2, 3, 4, 5, 6, 7], "kd": [1, 1, 1, 1, 1, 1, 1] },
+                        "arm2": { "kp": [1, 2, 3, 4, 5, 6], "kd": [1, 1, 1, 1, 1, 1] } },
+        "guard": { "apply": true, "k": [6, 100, -15], "d0": 0.3, "force_cap": 500,
+                   "ddf_time_constant": 0.2, "comm_step": 0.001 },
+        "viscous": [0.1, 0.1, 0.1, 0.1, 0.1, 0.1]
+      } ]
+    }"#;
+
+    #[test]
+    fn arms_of_different_joint_counts() {
+        let sc = &parse_in(SEVEN_AND_SIX, Path::new("/cells")).unwrap()[0];
+        assert_eq!(sc.cell.as_deref(), Some(Path::new("/cells/c.toml")));
+        assert_eq!([sc.q0[0].len(), sc.q0[1].len()], [7, 6]);
+        // The motion drives arm 1's 7th joint; the plan has each arm's own length.
+        let [q, dq, _] = sc.plan(0.5);
+        assert_eq!([q[0].len(), q[1].len()], [7, 6]);
+        assert!((q[0][6] - 45f64.to_radians()).abs() < 1e-12);
+        assert!((dq[0][6] - 90f64.to_radians()).abs() < 1e-12);
+        // The viscous friction is per joint for both arms: 6 fits arm 2 but not arm 1.
+        assert!(sc.check_dof([7, 6]).unwrap_err().contains("viscous"));
+        let mut ok = sc.clone();
+        ok.viscous.clear();
+        ok.check_dof([7, 6]).unwrap();
+        // A robot with fewer joints than the file's vectors is refused, not indexed out of range.
+        assert!(ok.check_dof([6, 6]).is_err());
+        assert!(ok.check_dof([7, 7]).is_err());
+    }
+
+    #[test]
+    fn bad_joint_vectors_are_errors() {
+        let bad = SEVEN_AND_SIX.replace(r#""kd": [1, 1, 1, 1, 1, 1] }"#, r#""kd": [1, 1] }"#);
+        assert!(parse(&bad).unwrap_err().contains("kp"));
+        let bad = SEVEN_AND_SIX.replace(r#""cell": "c.toml", "#, "");
+        assert!(parse(&bad).unwrap_err().contains("viscous"));
+        let bad = SEVEN_AND_SIX.replace(r#""arm2_deg": [0, 0, 0, 0, 0, 0]"#, r#""arm2_deg": []"#);
+        assert!(parse(&bad).is_err());
+    }
+
     #[test]
     fn runs_override_defaults_key_by_key() {
         let scs = paper();
