@@ -104,12 +104,25 @@ fn check_guarded(traces: &[Trace]) {
     assert!(s.final_error.to_degrees() > 1.0, "{s:?}");
     let last = t.records.last().unwrap();
     assert!(last.guard.force > 1.0, "{last:?}");
-    // Both arms yield: each is pushed back along its plan (the shoulder lift's Δτ opposes
-    // the reach on both sides).
+    // At rest each joint is in static equilibrium: gravity is compensated, so the guard's Δτ
+    // must balance the PD spring on the tracking error, Kp (q_d − q) + Δτ = 0, on both arms.
+    // The forearms pass side by side, so the repulsion is mostly horizontal and the waists
+    // (joint 1) carry it: both are turned well aside.
     let k = t.records.len() - 1;
     for arm in 0..2 {
-        let dtau = t.signal(Signal::Dtau, k, arm);
-        assert!(dtau.iter().any(|x| x.abs() > 0.5), "arm {arm}: {dtau:?}");
+        let (q, qd, dtau) = (t.q(k, arm), t.qd(k, arm), t.dtau(k, arm));
+        let kp = &t.scenario.controller[arm].kp;
+        for j in 0..q.len() {
+            let residual = kp[j] * (qd[j] - q[j]) + dtau[j];
+            assert!(
+                residual.abs() < 0.05,
+                "arm {arm} joint {j}: Kp e = {}, dtau = {}",
+                kp[j] * (qd[j] - q[j]),
+                dtau[j]
+            );
+        }
+        assert!(dtau[0].abs() > 5.0, "arm {arm}: {dtau:?}");
+        assert!((q[0] - qd[0]).abs().to_degrees() > 5.0, "arm {arm}: {q:?}");
     }
 }
 
