@@ -152,7 +152,7 @@ impl ChainPlant {
         &self.base
     }
 
-    /// `M(q)` (row-major, `n × n`).
+    /// `M(q)` (row-major, `n × n`), in fresh buffers: for checks and reports, not the loop.
     pub fn mass_matrix(&mut self, q: &[f64]) -> Result<Vec<f64>, String> {
         let n = self.chain.dof();
         if q.len() != n {

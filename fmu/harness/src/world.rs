@@ -157,8 +157,9 @@ impl World {
         }
     }
 
-    /// Points along arm `arm` at joint angles `q`, for drawing it: base, the origins of the
-    /// moving links' frames in chain order, and the tip (the link farthest down the tree). For the PUMA: base, shoulder (frame
+    /// Points along arm `arm` at joint angles `q`, for drawing it: base, one point per joint
+    /// (the frame origin of the first link it moves), and the tip (the link farthest down the
+    /// tree). For the PUMA: base, shoulder (frame
     /// 1), elbow (frames 2, 3) and wrist centre (frame 6), as the paper's figures.
     pub fn skeleton(&self, arm: usize, q: &[f64]) -> Vec<Vec3> {
         match &self.model.arm(arm).kinematics {
@@ -179,8 +180,14 @@ impl World {
                 let mut f = ChainFrames::new(chain);
                 chain.forward_kinematics(base, q, &mut f);
                 let mut pts = vec![base.trans];
-                for (k, link) in chain.links.iter().enumerate() {
-                    if link.motion.is_some() && k > 0 {
+                // One point per joint: the frame of the first link it drives (mimic links
+                // follow theirs and are left out).
+                for input in 0..chain.dof() {
+                    let first = chain
+                        .links
+                        .iter()
+                        .position(|l| l.motion.is_some_and(|m| m.input == input));
+                    if let Some(k) = first {
                         pts.push(f.pose[k].trans);
                     }
                 }
@@ -198,7 +205,8 @@ impl World {
         match &self.model.arm(arm).kinematics {
             Kinematics::Puma560 => (3, 4),
             Kinematics::Chain { chain, .. } => {
-                // Base, one point per joint, the tip: the elbow is the middle joint's frame.
+                // Base, one point per joint, the tip: the elbow is the middle joint's frame
+                // (the UR5's elbow joint; a Panda's third, next to its elbow).
                 let n = chain.dof();
                 ((n / 2).max(1), n + 1)
             }
