@@ -289,10 +289,16 @@ fn ur5_pair_matches_the_urdf() {
     );
     assert_eq!(
         c.ignore_pairs,
-        [(
-            BodyRef::Arm1("wrist_3_link".into()),
-            BodyRef::Arm2("wrist_3_link".into())
-        )]
+        [
+            (
+                BodyRef::Arm1("shoulder_link".into()),
+                BodyRef::Obstacle("table".into())
+            ),
+            (
+                BodyRef::Arm2("shoulder_link".into()),
+                BodyRef::Obstacle("table".into())
+            )
+        ]
     );
     assert_eq!(c.guard.d0, Some(0.30));
     assert_eq!(c.guard.k1, None);

@@ -128,20 +128,21 @@ fn hierarchical_equals_all_pairs_on_every_cell() {
 }
 
 #[test]
-fn the_ur5_table_is_checked_against_both_arms_and_the_filtered_pair_never_reported() {
+fn the_ur5_table_is_checked_against_both_arms_and_the_filtered_pairs_never_reported() {
     let m = cell_model("ur5_pair");
     assert_eq!(m.obstacles().len(), 1);
     assert_eq!(m.obstacles()[0].name, "table");
     let (n1, n2) = (m.body_count(Owner::Arm1), m.body_count(Owner::Arm2));
-    // Every arm-arm pair but the filtered wrist_3 pair, and the table with every body.
-    assert_eq!(m.pair_count(), n1 * n2 - 1 + n1 + n2);
+    // Every arm-arm pair, and the table with every body but the two filtered shoulders.
+    assert_eq!(m.pair_count(), n1 * n2 + n1 + n2 - 2);
     // The filtered pair is not even in the list of pairs the search computes.
     for p in m.pairs() {
         let names = (
             m.body_name(p.side1.0, p.side1.1 as usize),
             m.body_name(p.side2.0, p.side2.1 as usize),
         );
-        assert_ne!(names, ("wrist_3_link", "wrist_3_link"));
+        assert_ne!(names, ("shoulder_link", "table"));
+        assert_ne!(names, ("table", "shoulder_link"));
     }
     let mut d = Data::new(&m);
     let mut rng = Rng(7);
@@ -154,7 +155,10 @@ fn the_ur5_table_is_checked_against_both_arms_and_the_filtered_pair_never_report
                 m.body_name(s.owner1, s.body1),
                 m.body_name(s.owner2, s.body2),
             );
-            assert_ne!(names, ("wrist_3_link", "wrist_3_link"), "{s:?}");
+            assert!(
+                names != ("shoulder_link", "table") && names != ("table", "shoulder_link"),
+                "{s:?}"
+            );
             match (s.owner1, s.owner2) {
                 (Owner::Arm1, Owner::Obstacle) => table[0] += 1,
                 (Owner::Obstacle, Owner::Arm2) => table[1] += 1,

@@ -20,7 +20,7 @@ cargo xtask <command>
   test            install what the tests need, then run every test (the README's test command)
   fmu [--cell CELL.toml]...  build fmu/DualArmGuard.fmu, or fmu/<cell name>.fmu for each cell
                   file given (also: cargo fmu); fmu --test: build and run the FMU tests only
-  paper [ARGS]    build the FMU and co-simulate the paper's scenarios (also: cargo paper)
+  paper [ARGS]    build the FMUs and co-simulate the paper's scenarios and the UR5 cell's (also: cargo paper)
   header [--check] regenerate include/dual_arm_guard.h with cbindgen (--check: fail if stale)
   bench [--quick | --report-only]  run the criterion benches and write BENCHMARKS.md
   fuzz [TARGET...] [--time S] [--jobs N]  run the cargo-fuzz targets (default 600 s each)
