@@ -16,7 +16,6 @@ use crate::geometry::shape::Shape;
 use crate::guard::{self, Data, Model};
 use crate::robot::chain::{Chain, ChainLink, Inertial, JointKind, Motion, Pose};
 use crate::{Mat3, Vec3};
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::ffi::CString;
 use std::sync::Arc;
@@ -826,36 +825,10 @@ fn packing_copies_every_file_below_their_common_root_and_rewrites_the_cell_file(
 // The sample path allocates nothing
 // ---------------------------------------------------------------------------------------------
 
-struct Counting;
-
-thread_local! {
-    // Per thread: other tests running in parallel allocate whenever they like.
-    static ARMED: Cell<bool> = const { Cell::new(false) };
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn count() {
-    if ARMED.try_with(Cell::get).unwrap_or(false) {
-        let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
-    }
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        System.alloc(layout)
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        System.dealloc(ptr, layout)
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        System.realloc(ptr, layout, new_size)
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+// The tests' counting allocator, in the library's own test build.
+#[path = "../../tests/common/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::{ALLOCATIONS, ARMED};
 
 #[test]
 fn the_counter_sees_allocations_on_the_armed_thread() {

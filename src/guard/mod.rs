@@ -113,9 +113,10 @@ pub struct Output {
     pub penetration_depth: f64,
     /// Whether any joint angle is beyond its limit (the step still computes).
     pub limit_warning: bool,
-    /// Joints beyond their limits, arm 1 (bit `i` for joint `i + 1`).
+    /// Joints beyond their limits, arm 1 (bit `i` for joint `i + 1`; joints 1–8 only, see
+    /// [`Output::limit_bits1`]).
     pub limit_mask1: u8,
-    /// Joints beyond their limits, arm 2.
+    /// Joints beyond their limits, arm 2 (joints 1–8).
     pub limit_mask2: u8,
     /// Joints beyond their limits, arm 1, for up to 64 joints (bit `i` for joint `i + 1`).
     pub limit_bits1: u64,
@@ -243,33 +244,16 @@ pub fn step(
     // each pair takes its weight's share of F.
     let t1 = w1 * rep.force;
     let t2 = w2 * rep.force;
-    let n12 = sep.normal;
     let (m1, m2) = (limit_violations(&q1), limit_violations(&q2));
     let out = Output {
         dtau1: t1.into(),
         dtau2: t2.into(),
-        distance: sep.distance,
-        distance_rate: d_rate,
-        p1: sep.p1.into(),
-        p2: sep.p2.into(),
-        normal: n12.into(),
-        link1: sep.link1,
-        link2: sep.link2,
-        body1: sep.body1 as u32,
-        body2: sep.body2 as u32,
-        owner1: sep.owner1,
-        owner2: sep.owner2,
-        repulsion: rep,
-        collision: sep.collision,
-        penetration_depth: sep.depth,
         limit_warning: (m1 | m2) != 0,
         limit_mask1: m1,
         limit_mask2: m2,
         limit_bits1: m1.into(),
         limit_bits2: m2.into(),
-        gjk_calls: sep.gjk_calls,
-        gjk_iterations: sep.gjk_iterations,
-        blended_pairs: blended,
+        ..output_of(&sep, rep, d_rate, blended)
     };
     if !(is_finite(&out) && next.prev_d_rate.is_finite() && next.ddf.is_finite()) {
         return Err(Error::Overflow);
@@ -404,41 +388,12 @@ pub fn step_into(
         f64::INFINITY
     };
     let (rep, next) = impedance::evaluate(cfg, &data.impedance, &sample, effective_mass);
-    let mut out = Output {
-        distance: sep.distance,
-        distance_rate: d_rate,
-        p1: sep.p1.into(),
-        p2: sep.p2.into(),
-        normal: sep.normal.into(),
-        link1: sep.link1,
-        link2: sep.link2,
-        body1: sep.body1 as u32,
-        body2: sep.body2 as u32,
-        owner1: sep.owner1,
-        owner2: sep.owner2,
-        repulsion: rep,
-        collision: sep.collision,
-        penetration_depth: sep.depth,
-        gjk_calls: sep.gjk_calls,
-        gjk_iterations: sep.gjk_iterations,
-        blended_pairs: blended,
-        ..Output::default()
-    };
-    for (arm, q) in [q1, q2].into_iter().enumerate() {
-        let bits = model.arm(arm).chain().map_or(0, |c| c.limit_mask(q));
-        if arm == 0 {
-            out.limit_bits1 = bits;
-            out.limit_mask1 = bits as u8;
-        } else {
-            out.limit_bits2 = bits;
-            out.limit_mask2 = bits as u8;
-        }
-        out.limit_warning |= model.arm(arm).chain().is_some_and(|c| {
-            q.iter()
-                .zip(c.q_min.iter().zip(&c.q_max))
-                .any(|(v, (lo, hi))| v < lo || v > hi)
-        });
-    }
+    let mut out = output_of(&sep, rep, d_rate, blended);
+    // Arms have at most MAX_ARM_DOF = 64 joints, so the bits say everything.
+    let bits = |arm: usize, q: &[f64]| model.arm(arm).chain().map_or(0, |c| c.limit_mask(q));
+    (out.limit_bits1, out.limit_bits2) = (bits(0, q1), bits(1, q2));
+    (out.limit_mask1, out.limit_mask2) = (out.limit_bits1 as u8, out.limit_bits2 as u8);
+    out.limit_warning = (out.limit_bits1 | out.limit_bits2) != 0;
     let finite = data
         .torque_per_force
         .iter()
@@ -461,6 +416,31 @@ pub fn step_into(
     }
     data.impedance = next;
     Ok(out)
+}
+
+/// The step's output for separation `sep`, repulsion `rep`, rate `d_rate` and `blended` pairs,
+/// with zero torques and no joint-limit flags (the callers add theirs).
+fn output_of(sep: &Separation, rep: Repulsion, d_rate: f64, blended: u32) -> Output {
+    Output {
+        distance: sep.distance,
+        distance_rate: d_rate,
+        p1: sep.p1.into(),
+        p2: sep.p2.into(),
+        normal: sep.normal.into(),
+        link1: sep.link1,
+        link2: sep.link2,
+        body1: sep.body1 as u32,
+        body2: sep.body2 as u32,
+        owner1: sep.owner1,
+        owner2: sep.owner2,
+        repulsion: rep,
+        collision: sep.collision,
+        penetration_depth: sep.depth,
+        gjk_calls: sep.gjk_calls,
+        gjk_iterations: sep.gjk_iterations,
+        blended_pairs: blended,
+        ..Output::default()
+    }
 }
 
 /// For pair `p` of a cell with witness points `p1`, `p2` and unit normal `n` (side 1 towards
