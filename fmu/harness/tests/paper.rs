@@ -2,12 +2,14 @@
 //! scenario file. The guard in the loop is the FMU when `fmu/DualArmGuard.fmu` has been built
 //! (as `cargo xtask test` does before `cargo test`), else the library's Rust API.
 
+mod common;
+
 use dual_arm_guard::guard::{self, Data, DistanceMode, GuardConfig, Model};
 use dual_arm_guard::robot::puma560::{frames, BasePose};
 use dual_arm_guard_harness::backend::{self, BackendKind};
 use dual_arm_guard_harness::report::Summary;
+use dual_arm_guard_harness::scenario;
 use dual_arm_guard_harness::sim::{self, Trace};
-use dual_arm_guard_harness::{plot, scenario};
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
@@ -159,19 +161,9 @@ fn guard_steps_take_well_under_a_millisecond() {
 
 #[test]
 fn charts_are_non_empty_pngs() {
-    let dir = std::env::temp_dir().join(format!("dual-arm-guard-plots-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let files = plot::all(traces(), &dir).unwrap();
-    for name in ["A_distance.png", "A_joint.png", "B_topview.png"] {
-        assert!(files.iter().any(|f| f.ends_with(name)), "{name} missing");
-    }
-    for f in &files {
-        let bytes = std::fs::read(f).unwrap();
-        assert!(
-            bytes.len() > 10_000 && bytes.starts_with(b"\x89PNG"),
-            "{}",
-            f.display()
-        );
-    }
-    std::fs::remove_dir_all(&dir).ok();
+    common::assert_charts_are_non_empty_pngs(
+        traces(),
+        "plots",
+        &["A_distance.png", "A_joint.png", "B_topview.png"],
+    );
 }

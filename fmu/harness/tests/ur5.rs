@@ -6,12 +6,14 @@
 //! cells/ur5_pair.toml`; `cargo paper` and `cargo xtask test` build it), loaded through the
 //! `fmi` crate; its runs must equal the Rust API's bit for bit.
 
+mod common;
+
 use dual_arm_guard::guard::{self, Data, DistanceMode};
 use dual_arm_guard_harness::backend::BackendKind;
 use dual_arm_guard_harness::report::Summary;
+use dual_arm_guard_harness::scenario;
 use dual_arm_guard_harness::sim::{self, Signal, Trace};
 use dual_arm_guard_harness::world::World;
-use dual_arm_guard_harness::{plot, scenario};
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
@@ -165,19 +167,9 @@ fn the_fmu_trace_equals_the_rust_api_trace_exactly() {
 
 #[test]
 fn charts_of_the_ur5_runs_are_non_empty_pngs() {
-    let dir = std::env::temp_dir().join(format!("dual-arm-guard-ur5-plots-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let files = plot::all(rust_traces(), &dir).unwrap();
-    for name in ["UR5_distance.png", "UR5_joint.png", "UR5_sideview.png"] {
-        assert!(files.iter().any(|f| f.ends_with(name)), "{name} missing");
-    }
-    for f in &files {
-        let bytes = std::fs::read(f).unwrap();
-        assert!(
-            bytes.len() > 10_000 && bytes.starts_with(b"\x89PNG"),
-            "{}",
-            f.display()
-        );
-    }
-    std::fs::remove_dir_all(&dir).ok();
+    common::assert_charts_are_non_empty_pngs(
+        rust_traces(),
+        "ur5-plots",
+        &["UR5_distance.png", "UR5_joint.png", "UR5_sideview.png"],
+    );
 }
