@@ -33,7 +33,8 @@ between a separated and a colliding configuration) and stores per configuration:
 Before writing anything it checks the exact distance against closed forms and brute force
 (`self_test`). tests/data/reference/README.md describes the files and the results.
 
-Run with the venv that has pin, coal, example-robot-data, numpy and mpmath:
+Run with a venv that has pin, coal, example-robot-data, numpy and mpmath (versions and the
+install command in tests/data/reference/README.md), e.g.:
     /tmp/refvenv/bin/python tests/reference/make_reference.py [--cells ur5_pair,...]
 """
 
