@@ -302,3 +302,30 @@ fn obstacles_are_checked_against_both_arms_and_filtered_pairs_never_reported() {
         }
     }
 }
+
+#[test]
+fn a_malformed_hand_built_chain_is_refused_not_a_panic() {
+    type Breakage = fn(&mut Chain);
+    let breakages: [(&str, Breakage); 5] = [
+        ("input", |c| {
+            if let Some(m) = &mut c.links[1].motion {
+                m.input = 6;
+            }
+        }),
+        ("parent", |c| c.links[3].parent = Some(5)),
+        ("axis", |c| {
+            if let Some(m) = &mut c.links[1].motion {
+                m.axis = Vec3::new(0.0, 0.0, 2.0);
+            }
+        }),
+        ("limits", |c| c.q_max.truncate(5)),
+        ("origin", |c| c.links[2].origin.trans.x = f64::NAN),
+    ];
+    for (what, breakage) in breakages {
+        let mut spec = puma_cell();
+        breakage(&mut spec.arms[1].chain);
+        let bases = [spec.arms[0].base, spec.arms[1].base];
+        let e = Model::from_cell_with(&spec, no_limiter(), bases).unwrap_err();
+        assert!(matches!(e, guard::Error::InvalidConfig(_)), "{what}: {e:?}");
+    }
+}

@@ -468,6 +468,7 @@ impl Model {
         let mut arms = Vec::with_capacity(2);
         for (k, (a, base)) in spec.arms.iter().zip(bases).enumerate() {
             let chain = &a.chain;
+            chain.validate().map_err(Error::InvalidConfig)?;
             if chain.dof() == 0 || chain.dof() > MAX_ARM_DOF {
                 return Err(Error::InvalidConfig("an arm needs 1 to 64 joints"));
             }

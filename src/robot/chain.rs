@@ -240,6 +240,57 @@ impl Chain {
         }
     }
 
+    /// Checks what [`Chain::forward_kinematics`] and the Jacobians rely on: a root first, every
+    /// parent before its child, every motion driven by one of the inputs with a finite unit
+    /// axis, limits for every input, and finite numbers everywhere. The cell loader builds
+    /// chains that pass; a chain built by hand is checked by `Model::from_cell_with`.
+    pub fn validate(&self) -> Result<(), &'static str> {
+        let n = self.dof();
+        if self.links.first().map_or(true, |l| l.parent.is_some()) {
+            return Err("a chain's first link must be its root");
+        }
+        if self.q_min.len() != n || self.q_max.len() != n {
+            return Err("a chain needs a lower and an upper limit per joint");
+        }
+        let bad = |lo: &f64, hi: &f64| lo.is_nan() || hi.is_nan() || lo > hi;
+        if self
+            .q_min
+            .iter()
+            .zip(&self.q_max)
+            .any(|(lo, hi)| bad(lo, hi))
+        {
+            return Err("a joint's lower limit must not exceed its upper limit");
+        }
+        for (k, l) in self.links.iter().enumerate() {
+            if l.parent.is_some_and(|p| p >= k) {
+                return Err("every link's parent must come before it");
+            }
+            if !l.origin.is_finite() {
+                return Err("link origins must be finite");
+            }
+            if let Some(m) = &l.motion {
+                if m.input >= n {
+                    return Err("a motion must be driven by one of the chain's joints");
+                }
+                let finite = m.axis.iter().all(|c| c.is_finite())
+                    && m.multiplier.is_finite()
+                    && m.offset.is_finite();
+                if !finite || (m.axis.norm() - 1.0).abs() > 1e-9 {
+                    return Err("joint axes must be finite unit vectors");
+                }
+            }
+            if let Some(i) = &l.inertial {
+                let finite = i.mass.is_finite()
+                    && i.com.iter().all(|c| c.is_finite())
+                    && i.inertia.iter().all(|c| c.is_finite());
+                if !finite {
+                    return Err("link inertials must be finite");
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Whether any link has mass properties (else the effective-mass limiter cannot work).
     pub fn has_inertia(&self) -> bool {
         self.links.iter().any(|l| l.inertial.is_some())
