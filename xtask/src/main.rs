@@ -58,6 +58,11 @@ fn main() -> ExitCode {
 fn test() -> Result<(), String> {
     setup::all()?;
     fmu::build()?;
+    // The harness's tests run the cells' scenarios through the cells' FMUs, as `cargo paper`
+    // does: build them where both look for them.
+    for cell in paper::CELLS {
+        fmu::build_cell(&util::root().join(cell), &util::root().join("fmu"))?;
+    }
     util::cargo(&["test", "--workspace", "--release"])?;
     ffi::test()?;
     fmu::test()?;
