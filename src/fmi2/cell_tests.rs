@@ -633,6 +633,18 @@ fn cell_fmu_states_round_trip_and_another_fmus_state_is_refused() {
         fmi2Status::fmi2OK
     );
     assert_eq!(run(&other, 40, 70), ahead);
+    // Every single-byte corruption of a cell's state is refused too.
+    for k in 0..size {
+        let mut corrupt = bytes.clone();
+        corrupt[k] ^= 0x10;
+        let mut bad: fmi2FMUstate = std::ptr::null_mut();
+        assert_eq!(
+            unsafe { fmi2DeSerializeFMUstate(other.c, corrupt.as_ptr(), size, &mut bad) },
+            fmi2Status::fmi2Error,
+            "byte {k} was accepted"
+        );
+        assert!(bad.is_null());
+    }
 
     // A PUMA state, serialized or in memory, is not a state of the cell's FMU, nor the other
     // way round.

@@ -303,7 +303,24 @@ const SNAPSHOT_MAGIC: u64 = u64::from_le_bytes(*b"DAGfmu2s");
 
 /// Prefix of a serialized state (checks that the bytes came from this FMU and table: the
 /// GUID that follows it names the table, so a state of another cell is refused).
-const SERIAL_MAGIC: &[u8; 8] = b"DAGFMU2\x01";
+const SERIAL_TAG: &[u8; 7] = b"DAGFMU2";
+
+/// Version of the serialized-state format, the byte after [`SERIAL_TAG`]. Bump it whenever the
+/// layout changes (warm starts, FMI 3.0, …): a blob of another version is refused by name.
+/// Version 1 had no checksum; version 2 ends with one.
+const SERIAL_VERSION: u8 = 2;
+
+/// Bytes of the checksum that ends a serialized state.
+const CHECKSUM_LEN: usize = 8;
+
+/// FNV-1a, 64 bit: masters store and ship these blobs, and every single-byte change of the
+/// input changes this hash (each step is a bijection of the running value), so a flipped byte
+/// anywhere is always caught.
+fn fnv1a64(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
 
 /// One FMU instance.
 pub struct Instance {
@@ -677,7 +694,8 @@ impl Instance {
     pub fn serialize(s: &Snapshot) -> Vec<u8> {
         let size = serial_size(s.values.table());
         let mut b = Vec::with_capacity(size);
-        b.extend_from_slice(SERIAL_MAGIC);
+        b.extend_from_slice(SERIAL_TAG);
+        b.push(SERIAL_VERSION);
         b.extend_from_slice(&guid_bytes(s.values.table()));
         b.extend_from_slice(&s.phase.bit().to_le_bytes());
         b.extend_from_slice(&s.time.to_le_bytes());
@@ -690,23 +708,32 @@ impl Instance {
         }
         b.extend(s.values.boolean.iter().map(|&x| x as u8));
         b.extend_from_slice(&s.impedance.to_bytes());
+        let sum = fnv1a64(&b);
+        b.extend_from_slice(&sum.to_le_bytes());
         debug_assert_eq!(b.len(), size);
         b
     }
 
     /// `fmi2DeSerializeFMUstate`: decodes [`Instance::serialize`], refusing bytes of another
-    /// FMU or variable table (header and GUID, checked first), of another size, and values no
-    /// instance could hold.
+    /// FMU or variable table (header and GUID, checked first), of another format version, of
+    /// another size, whose checksum does not match (a corrupted blob), and values no instance
+    /// could hold.
     pub fn deserialize(&self, b: &[u8]) -> Result<Snapshot, Refusal> {
         const F: &str = "fmi2DeSerializeFMUstate";
         let table = self.table();
-        let head_len = SERIAL_MAGIC.len() + GUID_LEN;
+        let tag = SERIAL_TAG.len();
+        let head_len = tag + 1 + GUID_LEN;
         if b.len() >= head_len
-            && (b[..SERIAL_MAGIC.len()] != SERIAL_MAGIC[..]
-                || b[SERIAL_MAGIC.len()..head_len] != guid_bytes(table)[..])
+            && (b[..tag] != SERIAL_TAG[..] || b[tag + 1..head_len] != guid_bytes(table)[..])
         {
             return Err(Refusal::error(format!(
                 "{F}: the bytes are not a state of this FMU (wrong header or GUID)"
+            )));
+        }
+        if b.len() > tag && b[tag] != SERIAL_VERSION {
+            return Err(Refusal::error(format!(
+                "{F}: the state is in format version {}; this FMU reads version {SERIAL_VERSION}",
+                b[tag]
             )));
         }
         let size = serial_size(table);
@@ -716,7 +743,15 @@ impl Instance {
                 b.len(),
             )));
         }
-        let mut r = Reader(&b[head_len..]);
+        let (body, sum) = b.split_at(size - CHECKSUM_LEN);
+        let mut stored = [0u8; CHECKSUM_LEN];
+        stored.copy_from_slice(sum);
+        if u64::from_le_bytes(stored) != fnv1a64(body) {
+            return Err(Refusal::error(format!(
+                "{F}: checksum mismatch: the serialized state was corrupted"
+            )));
+        }
+        let mut r = Reader(&body[head_len..]);
         let phase = Phase::from_bit(u16::from_le_bytes(r.take()))
             .ok_or_else(|| Refusal::error(format!("{F}: invalid state-machine state")))?;
         let time = f64::from_le_bytes(r.take());
@@ -754,16 +789,18 @@ impl Instance {
 
 const GUID_LEN: usize = 38;
 
-/// Bytes of a serialized state of `table`'s FMU: header, GUID, state-machine state, time,
-/// dirty flag, every variable's value of each type, impedance memory.
+/// Bytes of a serialized state of `table`'s FMU: tag and format version, GUID, state-machine
+/// state, time, dirty flag, every variable's value of each type, impedance memory, checksum.
 fn serial_size(table: &Table) -> usize {
-    SERIAL_MAGIC.len()
+    SERIAL_TAG.len()
+        + 1
         + GUID_LEN
         + 2
         + 8
         + 1
         + table.variable_count() * (8 + 4 + 1)
         + ImpedanceState::BYTES
+        + CHECKSUM_LEN
 }
 
 fn guid_bytes(table: &Table) -> [u8; GUID_LEN] {

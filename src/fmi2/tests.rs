@@ -562,6 +562,43 @@ fn fmu_state_round_trips_in_memory_and_serialized() {
         .collect();
     assert_eq!(replay, first);
 
+    // Every single-byte corruption is refused with a logged reason, and nothing is returned.
+    for k in 0..size {
+        for flip in [0x01i8, -1] {
+            let mut corrupt = bytes.clone();
+            corrupt[k] ^= flip;
+            let mut bad: fmi2FMUstate = std::ptr::null_mut();
+            assert_eq!(
+                unsafe { fmi2DeSerializeFMUstate(other.c, corrupt.as_ptr(), size, &mut bad) },
+                fmi2Status::fmi2Error,
+                "byte {k} ^ {flip:#x} was accepted"
+            );
+            assert!(bad.is_null());
+            let m = other.messages();
+            let (st, _, msg) = m.last().expect("a log message");
+            assert_eq!(*st, fmi2Status::fmi2Error);
+            assert!(
+                [
+                    "not a state of this FMU",
+                    "format version",
+                    "checksum mismatch"
+                ]
+                .iter()
+                .any(|r| msg.contains(r)),
+                "byte {k}: {msg}"
+            );
+        }
+    }
+    // A version-1 blob (no checksum) is refused by its version.
+    let mut v1 = bytes.clone();
+    v1[7] = 1;
+    let mut bad: fmi2FMUstate = std::ptr::null_mut();
+    assert_eq!(
+        unsafe { fmi2DeSerializeFMUstate(other.c, v1.as_ptr(), size, &mut bad) },
+        fmi2Status::fmi2Error
+    );
+    other.assert_logged(fmi2Status::fmi2Error, "format version 1");
+
     bytes[20] ^= 1;
     let mut bad: fmi2FMUstate = std::ptr::null_mut();
     assert_eq!(
