@@ -866,14 +866,14 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     size: *mut usize,
 ) -> fmi2Status {
     const F: &str = "fmi2SerializedFMUstateSize";
-    let body = |inst: &mut Instance| {
+    let body = |_: &mut Instance| {
         // SAFETY: `FMUstate` is NULL or a state of this FMU by the caller's contract.
-        unsafe { snapshot_ref(FMUstate, F) }?;
+        let snap = unsafe { snapshot_ref(FMUstate, F) }?;
         if size.is_null() {
             return Err(Refusal::error(format!("{F}: size is NULL")));
         }
         // SAFETY: non-null and writable by the master's contract.
-        unsafe { *size = inst.serial_size() };
+        unsafe { *size = Instance::serial_size(snap) };
         Ok(fmi2Status::fmi2OK)
     };
     // SAFETY: `c` is NULL or live by the caller's contract.

@@ -7,6 +7,8 @@ use super::state_machine::Phase;
 use super::types::{fmi2Boolean, fmi2Status, FMI2_FALSE, FMI2_TRUE};
 use super::variables::{Causality, Kind, Role, Signal, Table, CELL_BASE_ROLES, DEFAULT_CONFIG};
 use crate::cell::CellSpec;
+use crate::geometry::gjk::WarmStart;
+use crate::guard::warm::{self, WARM_START_BYTES};
 use crate::guard::{self, Data, GuardConfig, ImpedanceState, Model, Output};
 use crate::robot::chain::Pose;
 use std::sync::Arc;
@@ -267,7 +269,9 @@ impl Guard {
         let out = guard::step_into(&self.model, &mut self.data, dt, q1, dq1, q2, dq2, t1, t2)
             .map_err(|e| Refusal::error(format!("guard step refused: {e}")))?;
         if !commit {
+            // Uncommitted: nothing of it is memory, so the first committed step starts cold.
             self.data.impedance = kept;
+            self.data.clear_warm_starts();
         }
         v.write_outputs(&out);
         Ok(out)
@@ -287,6 +291,8 @@ pub struct Snapshot {
     time: f64,
     values: Values,
     impedance: ImpedanceState,
+    /// The guard's GJK warm starts, one per pair (empty before initialization).
+    warm: Vec<WarmStart>,
     dirty: bool,
 }
 
@@ -301,7 +307,9 @@ const SERIAL_TAG: &[u8; 7] = b"DAGFMU2";
 /// Version of the serialized-state format, the byte after [`SERIAL_TAG`]. Bump it whenever the
 /// layout changes (warm starts, FMI 3.0, …): a blob of another version is refused by name.
 /// Version 1 had no checksum; version 2 ends with one.
-const SERIAL_VERSION: u8 = 2;
+/// Version 3 carries the guard's GJK warm starts (after the impedance memory: a count, then
+/// [`WARM_START_BYTES`] per pair), so that a restore replays a run bit for bit.
+const SERIAL_VERSION: u8 = 3;
 
 /// Bytes of the checksum that ends a serialized state.
 const CHECKSUM_LEN: usize = 8;
@@ -402,7 +410,7 @@ impl Instance {
             Some(g) if g.fits(&self.values, cell) => g,
             _ => Guard::new(&self.values, cell)?,
         };
-        g.data.impedance = ImpedanceState::default();
+        g.data.reset();
         g.step(&mut self.values, INIT_DT, false)?;
         self.guard = Some(g);
         self.dirty = false;
@@ -428,7 +436,7 @@ impl Instance {
             Some(g) if g.fits(&self.values, cell) => g,
             _ => Guard::new(&self.values, cell)?,
         };
-        g.data.impedance = ImpedanceState::default();
+        g.data.reset();
         let stepped = g.step(&mut self.values, INIT_DT, false);
         self.guard = Some(g);
         stepped?;
@@ -642,6 +650,10 @@ impl Instance {
                 .guard
                 .as_ref()
                 .map_or_else(ImpedanceState::default, |g| g.data.impedance),
+            warm: self
+                .guard
+                .as_ref()
+                .map_or_else(Vec::new, |g| g.data.warm_starts().to_vec()),
             dirty: self.dirty,
         }
     }
@@ -675,6 +687,15 @@ impl Instance {
                 _ => Guard::new(&s.values, cell)?,
             };
             g.data.impedance = s.impedance;
+            if s.warm.is_empty() {
+                g.data.clear_warm_starts();
+            } else {
+                g.data.set_warm_starts(&s.warm).map_err(|e| {
+                    Refusal::error(format!(
+                        "fmi2SetFMUstate: the state's warm starts do not fit this guard: {e}"
+                    ))
+                })?;
+            }
             Some(g)
         } else {
             None
@@ -690,14 +711,14 @@ impl Instance {
         Ok(())
     }
 
-    /// Size of [`Instance::serialize`]'s bytes for this instance's table.
-    pub fn serial_size(&self) -> usize {
-        serial_size(self.table())
+    /// Size of [`Instance::serialize`]'s bytes for `s`.
+    pub fn serial_size(s: &Snapshot) -> usize {
+        serial_size(s.values.table(), s.warm.len())
     }
 
     /// `fmi2SerializeFMUstate`: a portable little-endian encoding of `s`.
     pub fn serialize(s: &Snapshot) -> Vec<u8> {
-        let size = serial_size(s.values.table());
+        let size = serial_size(s.values.table(), s.warm.len());
         let mut b = Vec::with_capacity(size);
         b.extend_from_slice(SERIAL_TAG);
         b.push(SERIAL_VERSION);
@@ -713,6 +734,10 @@ impl Instance {
         }
         b.extend(s.values.boolean.iter().map(|&x| x as u8));
         b.extend_from_slice(&s.impedance.to_bytes());
+        b.extend_from_slice(&(s.warm.len() as u32).to_le_bytes());
+        for w in &s.warm {
+            warm::encode(w, &mut b);
+        }
         let sum = fnv1a64(&b);
         b.extend_from_slice(&sum.to_le_bytes());
         debug_assert_eq!(b.len(), size);
@@ -741,19 +766,37 @@ impl Instance {
                  {SERIAL_VERSION}"
             )));
         }
-        let size = serial_size(table);
-        if b.len() != size {
+        // The checksum ends the bytes whatever their length, so it is checked first: a corrupted
+        // byte anywhere, the warm starts' count included, reads as corruption.
+        let least = serial_size(table, 0);
+        if b.len() < least {
             return Err(Refusal::error(format!(
-                "{F}: size = {} but a serialized state of this FMU has {size} bytes",
+                "{F}: size = {} but a serialized state of this FMU has at least {least} bytes",
                 b.len(),
             )));
         }
         let short = || Refusal::error(format!("{F}: the serialized state is truncated"));
-        let (body, sum) = b.split_at_checked(size - CHECKSUM_LEN).ok_or_else(short)?;
+        let (body, sum) = b
+            .split_at_checked(b.len() - CHECKSUM_LEN)
+            .ok_or_else(short)?;
         let stored: [u8; CHECKSUM_LEN] = sum.try_into().map_err(|_| short())?;
         if u64::from_le_bytes(stored) != fnv1a64(body) {
             return Err(Refusal::error(format!(
                 "{F}: checksum mismatch: the serialized state was corrupted"
+            )));
+        }
+        // The warm starts' count sits at a fixed offset; the rest of the size follows from it.
+        let at = least - CHECKSUM_LEN - 4;
+        let count = b
+            .get(at..at + 4)
+            .and_then(|c| c.try_into().ok())
+            .map_or(0, u32::from_le_bytes) as usize;
+        let size = serial_size(table, count.min(MAX_SERIAL_PAIRS));
+        if count > MAX_SERIAL_PAIRS || b.len() != size {
+            return Err(Refusal::error(format!(
+                "{F}: size = {} but a serialized state of this FMU with {count} pairs' warm \
+                 starts has {size} bytes",
+                b.len(),
             )));
         }
         let mut r = Reader(body.get(head_len..).ok_or_else(short)?);
@@ -774,8 +817,19 @@ impl Instance {
             bools_ok &= v <= 1;
             *x = v == 1;
         }
-        let impedance = ImpedanceState::from_bytes(r.0)
+        let impedance = r
+            .take::<{ ImpedanceState::BYTES }>()
+            .and_then(|i| ImpedanceState::from_bytes(&i))
             .ok_or_else(|| Refusal::error(format!("{F}: invalid impedance state")))?;
+        let _count: [u8; 4] = r.take().ok_or_else(short)?;
+        let mut warm = Vec::with_capacity(count);
+        for _ in 0..count {
+            let w = r
+                .take::<WARM_START_BYTES>()
+                .and_then(|w| warm::decode(&w))
+                .ok_or_else(|| Refusal::error(format!("{F}: invalid warm-start state")))?;
+            warm.push(w);
+        }
         if !bools_ok || !time.is_finite() || values.real.iter().any(|x| !x.is_finite()) {
             return Err(Refusal::error(format!(
                 "{F}: the bytes hold non-finite reals or invalid booleans"
@@ -787,6 +841,7 @@ impl Instance {
             time,
             values,
             impedance,
+            warm,
             dirty: dirty == 1,
         })
     }
@@ -795,8 +850,9 @@ impl Instance {
 const GUID_LEN: usize = 38;
 
 /// Bytes of a serialized state of `table`'s FMU: tag and format version, GUID, state-machine
-/// state, time, dirty flag, every variable's value of each type, impedance memory, checksum.
-fn serial_size(table: &Table) -> usize {
+/// state, time, dirty flag, every variable's value of each type, impedance memory, `pairs`
+/// warm starts with their count, checksum.
+fn serial_size(table: &Table, pairs: usize) -> usize {
     SERIAL_TAG.len()
         + 1
         + GUID_LEN
@@ -805,8 +861,14 @@ fn serial_size(table: &Table) -> usize {
         + 1
         + table.variable_count() * (8 + 4 + 1)
         + ImpedanceState::BYTES
+        + 4
+        + pairs * WARM_START_BYTES
         + CHECKSUM_LEN
 }
+
+/// More pairs than any cell has (a Baxter cell has 289, and a cell's bodies are bounded): a
+/// larger count in a blob is corruption, refused before any size arithmetic.
+const MAX_SERIAL_PAIRS: usize = 1 << 20;
 
 fn guid_bytes(table: &Table) -> [u8; GUID_LEN] {
     let mut b = [0u8; GUID_LEN];

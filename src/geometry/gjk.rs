@@ -583,6 +583,49 @@ pub fn distance_towards<A: SupportMap + ?Sized, B: SupportMap + ?Sized>(
     (prox, GjkState { prox, simplex })
 }
 
+impl GjkState {
+    /// The warm start this query's end leaves for the next query on the same pair.
+    pub fn warm_start(&self) -> WarmStart {
+        self.simplex.warm_state()
+    }
+}
+
+/// [`distance_towards`] continued from `warm`, the end of an earlier query on the same pair
+/// (through [`GjkState::warm_start`]): its simplex's vertices by index where the support maps
+/// have them, else its last `ν`. An empty `warm` (`len` 0) is exactly [`distance_towards`]
+/// from `toward`, so a cleared warm state is a cold start. Any `warm` value is safe: stale
+/// or out-of-range indices are dropped.
+///
+/// Across control samples the closest features rarely change, so the earlier simplex usually
+/// passes the optimality test at once.
+pub fn distance_from<A: SupportMap + ?Sized, B: SupportMap + ?Sized>(
+    a: &A,
+    b: &B,
+    cfg: &GjkConfig,
+    warm: &WarmStart,
+    toward: &Vec3,
+) -> (Proximity, GjkState) {
+    if warm.len == 0 {
+        return distance_towards(a, b, cfg, toward);
+    }
+    let mut simplex = Simplex::empty();
+    for i in 0..warm.len.min(4) {
+        if let (Some(pa), Some(pb)) = (a.vertex(warm.a[i]), b.vertex(warm.b[i])) {
+            simplex.push_unique(Vertex::new(pa, pb, warm.a[i], warm.b[i]));
+        }
+    }
+    if simplex.len == 0 {
+        let nu = Vec3::new(warm.dir[0], warm.dir[1], warm.dir[2]);
+        if nu.norm_squared() > 0.0 && nu.iter().all(|c| c.is_finite()) {
+            simplex.push_unique(support_k(a, b, &-nu));
+        } else {
+            return distance_towards(a, b, cfg, toward);
+        }
+    }
+    let (prox, simplex, _) = gjk::<false, _, _>(a, b, cfg, simplex);
+    (prox, GjkState { prox, simplex })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

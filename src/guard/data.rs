@@ -3,7 +3,9 @@
 
 use super::impedance::ImpedanceState;
 use super::model::{Kinematics, Model, Owner};
+use super::Error;
 use crate::geometry::features::NearScratch;
+use crate::geometry::gjk::WarmStart;
 use crate::geometry::overlap::PatchScratch;
 use crate::geometry::primitives::Coarse;
 use crate::geometry::shape::WorldShape;
@@ -11,9 +13,11 @@ use crate::robot::chain::{ChainFrames, Pose};
 use crate::robot::puma560::Frames;
 use crate::{Mat3, Vec3};
 
-/// Scratch and state of one guard instance. Only [`ImpedanceState`] carries over between
-/// samples; everything else is recomputed each step (so restoring the impedance state restores
-/// the instance exactly).
+/// Scratch and state of one guard instance. Two things carry over between samples: the
+/// [`ImpedanceState`] (the law's memory) and each pair's GJK warm start (see
+/// [`super::warm`]: it changes how much work the next sample takes and its last bits, not its
+/// answer); everything else is recomputed each step. Restoring both restores the instance
+/// exactly.
 #[derive(Debug, Clone)]
 pub struct Data {
     /// World frames 0..=6 of both arms of the PUMA cell, from the last step (unused for a
@@ -30,8 +34,14 @@ pub struct Data {
     pub(crate) primitive_pose: [Vec<Pose>; 3],
     /// Whether `vertices[owner][body]` and `primitive_pose` are for the current configuration.
     pub(crate) fresh: [Vec<bool>; 3],
-    /// Pair order of the coarse stage: (lower bound, pair index).
+    /// The coarse stage's output, `order[k] = (lower bound of pair k, k)`.
     pub(crate) order: Vec<(f64, u32)>,
+    /// The fine stage's visiting order: the pairs sorted by bound, starting from the last
+    /// sample's order (`rank`), which is nearly sorted at a control rate.
+    pub(crate) sorted: Vec<(f64, u32)>,
+    pub(crate) rank: Vec<u32>,
+    /// Per pair, where its last GJK query ended: the next one starts there.
+    pub(crate) warm: Vec<WarmStart>,
     /// Per pair, the vector between the closest points of the two principal axes: where GJK
     /// starts (recomputed every sample, so not state).
     pub(crate) toward: Vec<Vec3>,
@@ -79,6 +89,9 @@ impl Data {
             primitive_pose: owners.map(|o| vec![Pose::IDENTITY; model.body_count(o)]),
             fresh: owners.map(|o| vec![false; model.body_count(o)]),
             order: vec![(0.0, 0); model.pair_count()],
+            sorted: vec![(0.0, 0); model.pair_count()],
+            rank: (0..model.pair_count() as u32).collect(),
+            warm: vec![WarmStart::default(); model.pair_count()],
             toward: vec![Vec3::zeros(); model.pair_count()],
             pair_distance: vec![f64::INFINITY; model.pair_count()],
             pair_points: vec![(Vec3::zeros(), Vec3::zeros()); model.pair_count()],
@@ -98,9 +111,37 @@ impl Data {
         data
     }
 
-    /// Clears the state kept between samples (the `f̈` filter), as after construction.
+    /// Clears the state kept between samples (the `f̈` filter and the warm starts), as after
+    /// construction.
     pub fn reset(&mut self) {
         self.impedance = ImpedanceState::default();
+        self.clear_warm_starts();
+    }
+
+    /// Forgets the GJK warm starts: the next sample starts every query cold (the same answer
+    /// to GJK's tolerance; bit for bit what a new workspace computes).
+    pub fn clear_warm_starts(&mut self) {
+        self.warm.fill(WarmStart::default());
+    }
+
+    /// Each pair's GJK warm start (in [`Model::pairs`] order), to save with the impedance state.
+    pub fn warm_starts(&self) -> &[WarmStart] {
+        &self.warm
+    }
+
+    /// Restores [`Data::warm_starts`] saved from a workspace of the same model. Refuses (and
+    /// changes nothing) when the count is not this model's pair count. Any values are safe:
+    /// GJK drops indices its bodies do not have.
+    pub fn set_warm_starts(&mut self, warm: &[WarmStart]) -> Result<(), Error> {
+        if warm.len() != self.warm.len() {
+            return Err(Error::WrongLength {
+                arg: "warm_starts",
+                expected: self.warm.len(),
+                got: warm.len(),
+            });
+        }
+        self.warm.copy_from_slice(warm);
+        Ok(())
     }
 
     /// World-frame vertices of `arm`'s body `body` (`arm` 2: the obstacles) for the last

@@ -8,6 +8,7 @@
 
 use super::data::{Data, Geometry};
 use super::model::{DistanceMode, Kinematics, Model, Owner, Pair};
+use super::warm;
 use crate::geometry::gjk;
 use crate::geometry::primitives::coarse_bound;
 use crate::robot::puma560::forward_kinematics;
@@ -162,25 +163,6 @@ pub(crate) fn side(s: (Owner, u16)) -> (usize, usize) {
     (s.0.index(), s.1 as usize)
 }
 
-/// Moves the least entry of `order` (by bound, then pair index: a total order) to the front
-/// and returns it.
-///
-/// [`fine_stage`] visits pairs in this order but usually stops after two or three, so
-/// selecting them one at a time costs less than sorting all of them, and yields exactly the
-/// sequence a sort would.
-#[inline]
-fn select_least(order: &mut [(f64, u32)]) -> (f64, u32) {
-    let mut m = 0;
-    for i in 1..order.len() {
-        let (a, b) = (order[i], order[m]);
-        if a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).is_lt() {
-            m = i;
-        }
-    }
-    order.swap(0, m);
-    order[0]
-}
-
 /// Stage 2 after [`coarse_stage`] with the same `mode`: GJK on the pairs (in bound order while
 /// a bound is below the best exact distance plus `reach`, or on all of them), then the contact
 /// direction. Every pair's exact distance is left in `data` (see [`pairs_within`]); when the
@@ -199,8 +181,19 @@ pub fn fine_stage(model: &Model, data: &mut Data, mode: DistanceMode, reach: f64
             }
         }
         DistanceMode::Hierarchical => {
+            // The last sample's order, re-sorted on this sample's bounds (`order[k]` holds pair
+            // k's): nearly sorted already, so this costs about one pass.
+            for (s, &k) in data.sorted.iter_mut().zip(&data.rank) {
+                *s = (data.order.get(k as usize).map_or(f64::INFINITY, |o| o.0), k);
+            }
+            warm::sort_by_bound(&mut data.sorted);
+            for (r, s) in data.rank.iter_mut().zip(&data.sorted) {
+                *r = s.1;
+            }
             for idx in 0..n {
-                let (bound, k) = select_least(&mut data.order[idx..]);
+                let Some(&(bound, k)) = data.sorted.get(idx) else {
+                    break;
+                };
                 if bound >= best.distance + reach {
                     break;
                 }
@@ -230,6 +223,8 @@ struct Candidate {
     /// The best pair's GJK end state, so that in contact EPA continues from it rather than
     /// repeating the query.
     state: Option<gjk::GjkState>,
+    /// Whether that query started warm.
+    warmed: bool,
 }
 
 impl Candidate {
@@ -243,6 +238,7 @@ impl Candidate {
             calls: 0,
             iterations: 0,
             state: None,
+            warmed: false,
         }
     }
 
@@ -251,15 +247,37 @@ impl Candidate {
         let (a, b) = (side(p.side1), side(p.side2));
         data.ensure_vertices(model, a.0, a.1);
         data.ensure_vertices(model, b.0, b.1);
-        let (r, state) = match (
+        let (warm, toward) = (data.warm[pair], data.toward[pair]);
+        let cfg = model.gjk_config();
+        let (r, state, warmed) = match (
             data.geometry(model, a.0, a.1),
             data.geometry(model, b.0, b.1),
         ) {
-            // Polytopes through the slice support directly: the PUMA cell's hot path.
+            // Polytopes through the slice support directly: the PUMA cell's hot path. GJK ends
+            // on polytopes exactly (to rounding) whatever its start, so a warm start changes
+            // nothing but the work.
             (Geometry::Vertices(va), Geometry::Vertices(vb)) => {
-                gjk::distance_towards(va, vb, model.gjk_config(), &data.toward[pair])
+                let (r, s) = gjk::distance_from(va, vb, cfg, &warm, &toward);
+                (r, s, warm.len > 0)
             }
-            (ga, gb) => gjk::distance_towards(&ga, &gb, model.gjk_config(), &data.toward[pair]),
+            // On a curved primitive GJK stops within its tolerance (1e-10 relative) of the
+            // distance, at a point that depends on the start: these pairs always start cold,
+            // so a warm workspace reports what a cold one does.
+            (ga, gb) => {
+                let (r, s) = gjk::distance_towards(&ga, &gb, cfg, &toward);
+                (r, s, false)
+            }
+        };
+        data.warm[pair] = if matches!(
+            (
+                data.geometry(model, a.0, a.1),
+                data.geometry(model, b.0, b.1)
+            ),
+            (Geometry::Vertices(_), Geometry::Vertices(_))
+        ) {
+            state.warm_start()
+        } else {
+            gjk::WarmStart::default()
         };
         self.calls += 1;
         self.iterations = self.iterations.max(r.iterations);
@@ -274,6 +292,7 @@ impl Candidate {
                 p2: r.p2,
                 collision: r.intersecting,
                 state: Some(state),
+                warmed,
                 ..*self
             };
         }
@@ -293,15 +312,30 @@ impl Candidate {
             (self.p2 - self.p1) / self.distance
         } else {
             let fallback = contact_direction(model, data, p);
+            // EPA's deepest points are not unique where faces touch, and which ones it finds
+            // depends on the simplex it starts from: it starts from the cold query's, so that
+            // a warm workspace reports what a cold one does.
+            let state = match (self.warmed, &self.state) {
+                (true, Some(_)) => match (
+                    data.geometry(model, a.0, a.1),
+                    data.geometry(model, b.0, b.1),
+                ) {
+                    (Geometry::Vertices(ga), Geometry::Vertices(gb)) => Some(
+                        gjk::distance_towards(ga, gb, model.gjk_config(), &data.toward[pair]).1,
+                    ),
+                    _ => self.state,
+                },
+                _ => self.state,
+            };
             let pen = match (
                 data.geometry(model, a.0, a.1),
                 data.geometry(model, b.0, b.1),
             ) {
-                (Geometry::Vertices(ga), Geometry::Vertices(gb)) => match &self.state {
+                (Geometry::Vertices(ga), Geometry::Vertices(gb)) => match &state {
                     Some(state) => gjk::penetration_from(ga, gb, model.gjk_config(), state),
                     None => gjk::penetration(ga, gb, model.gjk_config()),
                 },
-                (ga, gb) => match &self.state {
+                (ga, gb) => match &state {
                     Some(state) => gjk::penetration_from(&ga, &gb, model.gjk_config(), state),
                     None => gjk::penetration(&ga, &gb, model.gjk_config()),
                 },

@@ -10,6 +10,7 @@ pub mod distance;
 pub mod impedance;
 pub mod model;
 pub mod params;
+pub mod warm;
 
 pub use blend::{BLEND_REACH, BLEND_WIDTH, CONTACT_AREA_REF};
 pub use data::Data;
