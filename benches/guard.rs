@@ -481,9 +481,176 @@ fn cells(c: &mut Criterion) {
     std::fs::write(&path, json).expect("write cell step counts");
 }
 
+/// One run of consecutive samples: both arms' joint angles and velocities per sample.
+struct Run {
+    name: &'static str,
+    model: Model,
+    samples: Vec<[Vec<f64>; 4]>,
+}
+
+/// A random walk at 1 kHz within `model`'s joint limits (±π where a joint has none), joint
+/// speeds up to 60°/s changing smoothly: ten walks of 1000 samples from random starts. The
+/// same walk as `tests/warm_start.rs`.
+fn random_walk(model: &Model, seed: u64) -> Vec<[Vec<f64>; 4]> {
+    let mut rng = common::Rng(seed);
+    let limits = |arm: usize| -> (Vec<f64>, Vec<f64>) {
+        match model.arm(arm).chain() {
+            Some(c) => (c.q_min.clone(), c.q_max.clone()),
+            None => (
+                dual_arm_guard::robot::puma560::Q_MIN.to_vec(),
+                dual_arm_guard::robot::puma560::Q_MAX.to_vec(),
+            ),
+        }
+    };
+    let lim = [limits(0), limits(1)];
+    let speed = 60.0 * common::DEG;
+    let mut out = Vec::with_capacity(10_000);
+    for _ in 0..10 {
+        let mut q: [Vec<f64>; 2] = [0, 1].map(|a| {
+            lim[a]
+                .0
+                .iter()
+                .zip(&lim[a].1)
+                .map(|(&l, &h)| {
+                    rng.range(l.max(-std::f64::consts::PI), h.min(std::f64::consts::PI))
+                })
+                .collect()
+        });
+        let mut dq: [Vec<f64>; 2] = [vec![0.0; q[0].len()], vec![0.0; q[1].len()]];
+        for _ in 0..1000 {
+            for a in 0..2 {
+                for j in 0..q[a].len() {
+                    let (l, h) = (
+                        lim[a].0[j].max(-std::f64::consts::PI),
+                        lim[a].1[j].min(std::f64::consts::PI),
+                    );
+                    let v = (dq[a][j] + rng.range(-0.05, 0.05) * speed).clamp(-speed, speed);
+                    let x = q[a][j] + v * DT;
+                    (q[a][j], dq[a][j]) = if x < l || x > h {
+                        (x.clamp(l, h), -v)
+                    } else {
+                        (x, v)
+                    };
+                }
+            }
+            out.push([q[0].clone(), dq[0].clone(), q[1].clone(), dq[1].clone()]);
+        }
+    }
+    out
+}
+
+fn cell_model_in(name: &str, mode: DistanceMode) -> Model {
+    let base = common::cell_model(name);
+    let path = format!("{}/cells/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    let spec = dual_arm_guard::cell::load(std::path::Path::new(&path)).unwrap();
+    let cfg = GuardConfig {
+        mode,
+        ..Model::cell_config(&spec)
+    };
+    Model::from_cell_with(&spec, cfg, [base.base_pose(0), base.base_pose(1)]).unwrap()
+}
+
+/// Temporal coherence: the step on runs of consecutive 1 kHz samples with the workspace's warm
+/// starts kept (warm) and cleared before every sample (cold), each call timed on its own,
+/// warm and cold passes interleaved. Writes `custom/coherence.json` for the report.
+fn coherence(_: &mut Criterion) {
+    let mut runs = Vec::new();
+    for (mode, name) in MODES {
+        let tag =
+            |set: &str| -> &'static str { Box::leak(format!("{set}/{name}").into_boxed_str()) };
+        // Scenario A's sweep at 1 ms: 10 001 samples, joint 1 at 15°/s.
+        let samples = (0..=10_000)
+            .map(|k| {
+                let u = dual_arm_guard::testkit::scenario_a::inputs(k as f64 * DT);
+                u.map(|x| x.to_vec())
+            })
+            .collect();
+        runs.push(Run {
+            name: tag("scenario_a_1ms"),
+            model: model(mode),
+            samples,
+        });
+        let m = model(mode);
+        runs.push(Run {
+            name: tag("puma_walk"),
+            samples: random_walk(&m, 12),
+            model: m,
+        });
+        for cell in common::CELLS {
+            let m = cell_model_in(cell, mode);
+            runs.push(Run {
+                name: tag(&format!("{cell}_walk")),
+                samples: random_walk(&m, 34),
+                model: m,
+            });
+        }
+    }
+    let mut json = String::from("{\n");
+    for (r, run) in runs.iter().enumerate() {
+        let m = &run.model;
+        let mut data = Data::new(m);
+        let (mut t1, mut t2) = (vec![0.0; m.dof(0)], vec![0.0; m.dof(1)]);
+        let mut step = |data: &mut Data, s: &[Vec<f64>; 4]| {
+            guard::step_into(m, data, DT, &s[0], &s[1], &s[2], &s[3], &mut t1, &mut t2).unwrap()
+        };
+        // Pass 0 warms caches and predictors (and says what a pass costs); then warm and cold
+        // passes alternate: cheap runs get more, every run at least two of each.
+        let t0 = Instant::now();
+        data.reset();
+        for s in &run.samples {
+            data.clear_warm_starts();
+            black_box(step(&mut data, s));
+        }
+        let passes = ((2.0 / t0.elapsed().as_secs_f64()) as usize).clamp(2, 6);
+        let mut ns: [Vec<u64>; 2] = [Vec::new(), Vec::new()];
+        let mut calls = [0u64; 2];
+        for pass in 0..2 * passes {
+            let cold = pass % 2 == 1;
+            data.reset();
+            for s in &run.samples {
+                if cold {
+                    data.clear_warm_starts();
+                }
+                let t = Instant::now();
+                let o = step(&mut data, black_box(s));
+                let e = t.elapsed().as_nanos() as u64;
+                ns[cold as usize].push(e);
+                calls[cold as usize] += u64::from(o.gjk_calls);
+            }
+        }
+        let mut fields = Vec::new();
+        for (k, label) in [(0usize, "warm"), (1, "cold")] {
+            let v = &mut ns[k];
+            v.sort_unstable();
+            let q = |p: f64| v[((v.len() as f64 * p) as usize).min(v.len() - 1)];
+            let mean = v.iter().sum::<u64>() as f64 / v.len() as f64;
+            fields.push(format!(
+                "\"{label}\": {{\"calls\": {}, \"mean_ns\": {mean:.1}, \"p50_ns\": {}, \"p99_ns\": {}, \
+                 \"gjk_calls_per_step\": {:.3}}}",
+                v.len(),
+                q(0.5),
+                q(0.99),
+                calls[k] as f64 / v.len() as f64
+            ));
+        }
+        let _ = writeln!(
+            json,
+            "  \"{}\": {{\"samples\": {}, {}}}{}",
+            run.name,
+            run.samples.len(),
+            fields.join(", "),
+            if r + 1 < runs.len() { "," } else { "" }
+        );
+        eprintln!("coherence {}: {}", run.name, fields.join(", "));
+    }
+    json.push_str("}\n");
+    let path = custom_output_dir().join("coherence.json");
+    std::fs::write(&path, json).expect("write coherence results");
+}
+
 criterion_group! {
     name = benches;
     config = common::criterion();
-    targets = percentiles, table2, scaling, cells
+    targets = percentiles, coherence, table2, scaling, cells
 }
 criterion_main!(benches);

@@ -3,6 +3,7 @@
 
 use super::impedance::ImpedanceState;
 use super::model::{Kinematics, Model, Owner};
+use super::wrench::Loads;
 use super::Error;
 use crate::geometry::features::NearScratch;
 use crate::geometry::gjk::WarmStart;
@@ -49,11 +50,12 @@ pub struct Data {
     /// and the witness points: the pairs the step blends.
     pub(crate) pair_distance: Vec<f64>,
     pub(crate) pair_points: Vec<(Vec3, Vec3)>,
-    /// Step scratch for a cell's arms: point-Jacobian columns, the joint torques per unit of
-    /// force, and the effective-mass solver's workspace.
-    pub(crate) jacobian: [Vec<Vec3>; 2],
+    /// Step scratch for a cell's arms: the joint torques per unit of force and the
+    /// effective-mass solver's workspace.
     pub(crate) torque_per_force: [Vec<f64>; 2],
     pub(crate) mass_scratch: [Vec<f64>; 2],
+    /// The force's terms gathered per body of each arm (see [`super::wrench`]).
+    pub(crate) loads: [Loads; 2],
     /// Scratch of the force's blend (features, contact patches), sized for the largest body.
     pub(crate) near: (NearScratch, PatchScratch),
     /// The impedance law's memory.
@@ -95,9 +97,9 @@ impl Data {
             toward: vec![Vec3::zeros(); model.pair_count()],
             pair_distance: vec![f64::INFINITY; model.pair_count()],
             pair_points: vec![(Vec3::zeros(), Vec3::zeros()); model.pair_count()],
-            jacobian: dof.map(|n| vec![Vec3::zeros(); n]),
             torque_per_force: dof.map(|n| vec![0.0; n]),
             mass_scratch: dof.map(|n| vec![0.0; n * n + n]),
+            loads: [0, 1].map(|a| Loads::new(model.arm(a).bodies.len())),
             near: (
                 NearScratch::new(largest),
                 PatchScratch::new(model.largest_face_count()),

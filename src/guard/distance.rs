@@ -114,6 +114,23 @@ pub fn distance_within(
     fine_stage(model, data, mode, reach)
 }
 
+/// [`distance_within`] starting each pair's GJK query from the workspace's warm start (see
+/// [`super::warm`]) and leaving the new ones: what the step runs. The same answer to rounding
+/// (the same pair, the distance to 1e-12 m); [`distance_within`] neither reads nor changes
+/// the warm starts, so a query between two steps does not change the second.
+pub fn distance_within_warm(
+    model: &Model,
+    data: &mut Data,
+    q1: &[f64],
+    q2: &[f64],
+    mode: DistanceMode,
+    reach: f64,
+) -> Separation {
+    kinematics(model, data, q1, q2);
+    coarse_stage(model, data, mode);
+    fine_stage_with(model, data, mode, reach, true)
+}
+
 /// After [`distance_within`] with `reach` and minimum distance `nearest`: in pair-index order
 /// (the same in both modes), `(pair, distance, p1, p2)` of every pair whose distance is at most
 /// `nearest + reach`.
@@ -171,13 +188,24 @@ pub(crate) fn side(s: (Owner, u16)) -> (usize, usize) {
 /// both modes leave every touching pair's distance (0) too: the hierarchical search then skips
 /// only pairs whose bound shows they are apart.
 pub fn fine_stage(model: &Model, data: &mut Data, mode: DistanceMode, reach: f64) -> Separation {
+    fine_stage_with(model, data, mode, reach, false)
+}
+
+/// [`fine_stage`] with the warm starts (`warm`) or without.
+pub fn fine_stage_with(
+    model: &Model,
+    data: &mut Data,
+    mode: DistanceMode,
+    reach: f64,
+    warm: bool,
+) -> Separation {
     let n = model.pair_count();
     data.pair_distance.fill(f64::INFINITY);
     let mut best = Candidate::none();
     match mode {
         DistanceMode::AllPairs => {
             for k in 0..n {
-                best.consider(model, data, k);
+                best.consider(model, data, k, warm);
             }
         }
         DistanceMode::Hierarchical => {
@@ -204,7 +232,7 @@ pub fn fine_stage(model: &Model, data: &mut Data, mode: DistanceMode, reach: f64
                 {
                     continue;
                 }
-                best.consider(model, data, k as usize);
+                best.consider(model, data, k as usize, warm);
             }
         }
     }
@@ -242,12 +270,19 @@ impl Candidate {
         }
     }
 
-    fn consider(&mut self, model: &Model, data: &mut Data, pair: usize) {
+    fn consider(&mut self, model: &Model, data: &mut Data, pair: usize, use_warm: bool) {
         let p = model.pairs()[pair];
         let (a, b) = (side(p.side1), side(p.side2));
         data.ensure_vertices(model, a.0, a.1);
         data.ensure_vertices(model, b.0, b.1);
-        let (warm, toward) = (data.warm[pair], data.toward[pair]);
+        let (warm, toward) = (
+            if use_warm {
+                data.warm[pair]
+            } else {
+                gjk::WarmStart::default()
+            },
+            data.toward[pair],
+        );
         let cfg = model.gjk_config();
         let (r, state, warmed) = match (
             data.geometry(model, a.0, a.1),
@@ -268,17 +303,19 @@ impl Candidate {
                 (r, s, false)
             }
         };
-        data.warm[pair] = if matches!(
+        if !use_warm {
+            // A cold query leaves the warm starts as they were.
+        } else if matches!(
             (
                 data.geometry(model, a.0, a.1),
                 data.geometry(model, b.0, b.1)
             ),
             (Geometry::Vertices(_), Geometry::Vertices(_))
         ) {
-            state.warm_start()
+            data.warm[pair] = state.warm_start();
         } else {
-            gjk::WarmStart::default()
-        };
+            data.warm[pair] = gjk::WarmStart::default();
+        }
         self.calls += 1;
         self.iterations = self.iterations.max(r.iterations);
         let d = if r.intersecting { 0.0 } else { r.distance };

@@ -11,6 +11,7 @@ pub mod impedance;
 pub mod model;
 pub mod params;
 pub mod warm;
+mod wrench;
 
 pub use blend::{BLEND_REACH, BLEND_WIDTH, CONTACT_AREA_REF};
 pub use data::Data;
@@ -19,7 +20,7 @@ pub use impedance::{ImpedanceState, Repulsion};
 pub use model::{Arm, Body, DistanceMode, Gains, GuardConfig, Kinematics, Model, Owner, Pair};
 
 use crate::robot::chain::JointKind;
-use crate::robot::puma560::{limit_violations, point_jacobian, DOF};
+use crate::robot::puma560::{limit_violations, DOF};
 use crate::robot::{chain_dynamics, dynamics};
 use crate::Vec3;
 use nalgebra::Vector6;
@@ -202,35 +203,26 @@ pub fn step(
         return Err(Error::InvalidTimeStep(dt));
     }
     let cfg = model.config();
-    let sep = distance::distance_within(model, data, &q1, &q2, cfg.mode, BLEND_REACH);
-    let bodies = model.bodies();
-    let arm2 = &model.arm(1).bodies;
-    let (v1, v2) = (Vector6::from(dq1), Vector6::from(dq2));
+    let sep = distance::distance_within_warm(model, data, &q1, &q2, cfg.mode, BLEND_REACH);
     // Per unit of F: the joint torques on each arm, ḋ, and the force's direction.
-    let (mut w1, mut w2) = (Vector6::zeros(), Vector6::zeros());
-    let (mut d_rate, mut total, mut dir) = (0.0, 0.0, Vec3::zeros());
+    let (mut total, mut dir) = (0.0, Vec3::zeros());
     let mut shares = Shares::default();
     let Data {
         pair_distance,
         pair_points,
         vertices,
         near,
-        frames,
+        loads,
         ..
     } = &mut *data;
-    let frames = &*frames;
+    for l in loads.iter_mut() {
+        l.clear();
+    }
     let mut add = |t: blend::Term| {
         let p = model.pairs()[t.pair];
-        let (b1, b2) = (p.side1.1 as usize, p.side2.1 as usize);
-        let j1 = point_jacobian(&frames[0], bodies[b1].frame, &t.p1);
-        let j2 = point_jacobian(&frames[1], arm2[b2].frame, &t.p2);
-        d_rate += t.weight * t.n.dot(&(j2 * v2 - j1 * v1));
-        if t.sides & blend::SIDE1 != 0 {
-            w1 += j1.transpose() * (-t.n * t.weight);
-        }
-        if t.sides & blend::SIDE2 != 0 {
-            w2 += j2.transpose() * (t.n * t.weight);
-        }
+        let f = t.n * t.weight;
+        loads[0].add(p.side1.1 as usize, &-f, &t.p1, t.sides & blend::SIDE1 != 0);
+        loads[1].add(p.side2.1 as usize, &f, &t.p2, t.sides & blend::SIDE2 != 0);
         dir += t.n * t.share;
         total += t.share;
         shares.count(t.pair);
@@ -244,6 +236,11 @@ pub fn step(
         &sep,
         &mut add,
     );
+    let (mut w1, mut w2) = (Vector6::zeros(), Vector6::zeros());
+    let [f1, f2] = &data.frames;
+    let [c1, c2] = &data.chain_frames;
+    let d_rate = data.loads[0].apply(model, 0, f1, c1, &dq1, w1.as_mut_slice())
+        + data.loads[1].apply(model, 1, f2, c2, &dq2, w2.as_mut_slice());
     let d_rate = if sep.collision { 0.0 } else { d_rate / total };
     w1 /= total;
     w2 /= total;
@@ -439,11 +436,10 @@ pub fn step_into(
     }
     joint_ranges(model, q1, q2)?;
     let cfg = model.config();
-    let sep = distance::distance_within(model, data, q1, q2, cfg.mode, BLEND_REACH);
-    let dq = [dq1, dq2];
+    let sep = distance::distance_within_warm(model, data, q1, q2, cfg.mode, BLEND_REACH);
     data.torque_per_force[0].fill(0.0);
     data.torque_per_force[1].fill(0.0);
-    let (mut d_rate, mut total, mut dir) = (0.0, 0.0, Vec3::zeros());
+    let (mut total, mut dir) = (0.0, Vec3::zeros());
     let mut shares = Shares::default();
     {
         let Data {
@@ -451,19 +447,24 @@ pub fn step_into(
             pair_points,
             vertices,
             near,
-            chain_frames,
-            jacobian,
-            torque_per_force,
+            loads,
             ..
         } = &mut *data;
-        let mut scratch = ChainScratch {
-            frames: chain_frames,
-            jacobian,
-            torque_per_force,
-        };
+        for l in loads.iter_mut() {
+            l.clear();
+        }
         let mut add = |t: blend::Term| {
             let p = model.pairs()[t.pair];
-            d_rate += t.weight * chain_pair_terms(model, &mut scratch, p, &t, dq);
+            let f = t.n * t.weight;
+            // An obstacle side (owner 2) does not move and takes no torque.
+            for ((owner, body), point, force, bit) in [
+                (p.side1, &t.p1, -f, blend::SIDE1),
+                (p.side2, &t.p2, f, blend::SIDE2),
+            ] {
+                if let Some(l) = loads.get_mut(owner.index()) {
+                    l.add(body as usize, &force, point, t.sides & bit != 0);
+                }
+            }
             dir += t.n * t.share;
             total += t.share;
             shares.count(t.pair);
@@ -476,6 +477,17 @@ pub fn step_into(
             near,
             &sep,
             &mut add,
+        );
+    }
+    let mut d_rate = 0.0;
+    for (arm, dq) in [dq1, dq2].into_iter().enumerate() {
+        d_rate += data.loads[arm].apply(
+            model,
+            arm,
+            &data.frames[arm],
+            &data.chain_frames[arm],
+            dq,
+            &mut data.torque_per_force[arm],
         );
     }
     let d_rate = if sep.collision { 0.0 } else { d_rate / total };
@@ -552,55 +564,6 @@ fn output_of(sep: &Separation, rep: Repulsion, d_rate: f64, blended: u32, dir: &
         blended_pairs: blended,
         ..Output::default()
     }
-}
-
-/// The parts of [`Data`] that [`chain_pair_terms`] writes, borrowed apart from those the
-/// blend reads.
-struct ChainScratch<'a> {
-    frames: &'a [crate::robot::chain::ChainFrames; 2],
-    jacobian: &'a mut [Vec<Vec3>; 2],
-    torque_per_force: &'a mut [Vec<f64>; 2],
-}
-
-/// For pair `p` of a cell and force term `t`: adds `t.weight` times each arm's joint torques per
-/// unit of force to `torque_per_force` (side 1 pushed along `−n` at `t.p1`, side 2 along `n` at
-/// `t.p2`, an obstacle not at all) and returns the term's `ḋ = n · (v2 − v1)`.
-fn chain_pair_terms(
-    model: &Model,
-    s: &mut ChainScratch<'_>,
-    p: Pair,
-    t: &blend::Term,
-    dq: [&[f64]; 2],
-) -> f64 {
-    let (n, weight) = (&t.n, t.weight);
-    let mut rate = 0.0;
-    for ((owner, body), point, sign, bit) in [
-        (p.side1, &t.p1, -1.0, blend::SIDE1),
-        (p.side2, &t.p2, 1.0, blend::SIDE2),
-    ] {
-        if t.sides & bit == 0 {
-            continue;
-        }
-        let arm = owner.index();
-        let Some(chain) = model.arm(arm).chain().filter(|_| arm < 2) else {
-            continue;
-        };
-        let frame = model.body(owner, body as usize).frame;
-        let cols = &mut s.jacobian[arm];
-        chain.point_jacobian(&s.frames[arm], frame, point, cols);
-        let mut v = Vec3::zeros();
-        for ((c, w), qd) in cols
-            .iter()
-            .zip(s.torque_per_force[arm].iter_mut())
-            .zip(dq[arm])
-        {
-            *w += sign * weight * n.dot(c);
-            v += c * *qd;
-        }
-        // Side 1 moving along n closes the gap; side 2 moving along n opens it.
-        rate += sign * n.dot(&v);
-    }
-    rate
 }
 
 /// The arms' effective mass along the normal for the torques per unit force in

@@ -24,6 +24,37 @@ const PAPER: [(&str, Option<f64>, Option<f64>); 5] = [
     ("total", Some(47.27), Some(92.769)),
 ];
 
+/// The stages before issue 12's work (BENCHMARKS.md at a6840f9, this machine, load 1.0):
+/// (criterion id under `step_<set>/`, random, scenario A), ns.
+const BEFORE_12: [(&str, &str, f64, f64); 6] = [
+    ("forward kinematics, both arms", "fk", 447.0, 176.0),
+    (
+        "coarse stage (hierarchical)",
+        "coarse/hierarchical",
+        939.0,
+        950.0,
+    ),
+    (
+        "polytope distance (hierarchical)",
+        "polytope/hierarchical",
+        1190.0,
+        2060.0,
+    ),
+    ("Jacobians", "jacobian", 90.0, 104.0),
+    (
+        "impedance (with the effective mass)",
+        "impedance",
+        483.0,
+        347.0,
+    ),
+    (
+        "total step (hierarchical)",
+        "total/hierarchical",
+        9190.0,
+        7040.0,
+    ),
+];
+
 /// coal's own C++ GJK on this machine (µs), as given in the issue.
 const COAL_US: [(&str, f64); 3] = [("box8", 0.34), ("hull16", 0.61), ("hull256", 4.6)];
 
@@ -148,6 +179,14 @@ impl Results {
 
     fn median(&self, id: &str) -> Option<f64> {
         self.est(id).map(|e| e.median)
+    }
+
+    /// `field` of the `side` ("warm" or "cold") of run `key` in `custom/coherence.json`.
+    fn coherence(&self, key: &str, side: &str, field: &str) -> Option<f64> {
+        let text = std::fs::read_to_string(self.home.join("custom/coherence.json")).ok()?;
+        let at = text.find(&format!("\"{key}\":"))?;
+        let at = at + text[at..].find(&format!("\"{side}\":"))?;
+        number_after(&text, field, at).map(|x| x.0)
     }
 
     fn latency(&self, key: &str, field: &str) -> Option<f64> {
@@ -430,6 +469,81 @@ fn report(
     let _ = writeln!(w);
 
     // Scaling.
+    // Temporal coherence.
+    let co = |key: &str, side: &str, f: &str| r.coherence(key, side, f);
+    let _ = writeln!(w, "## Temporal coherence: warm and cold steps\n");
+    let _ = writeln!(
+        w,
+        "`guard::step_into` on runs of consecutive 1 kHz samples: scenario A's sweep at 1 ms \
+         (10 001 samples, joint 1 at 15°/s, through contact and out) and random walks (ten walks \
+         of 1000 samples from random starts, every joint's speed drifting within ±60°/s, the walk \
+         of `tests/warm_start.rs`). *Warm*: the workspace keeps each pair's GJK end state and \
+         the last pair order (what a control loop gets); *cold*: its warm starts are cleared \
+         before every sample. Each call timed on its own, warm and cold passes interleaved \
+         (the test suite checks that both report the same distance to 1e-12 m, the same pair \
+         and the same torques to rounding).\n"
+    );
+    let _ = writeln!(
+        w,
+        "| run / mode | warm p50 | warm p99 | warm mean | cold p50 | cold p99 | cold mean | warm / cold (mean) | GJK calls / step |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---:|"
+    );
+    for run in [
+        "scenario_a_1ms",
+        "puma_walk",
+        "ur5_pair_walk",
+        "panda_pair_walk",
+        "baxter_walk",
+    ] {
+        for mode in ["hierarchical", "all_pairs"] {
+            let key = format!("{run}/{mode}");
+            let c = |side: &str, f: &str| co(&key, side, f);
+            let _ = writeln!(
+                w,
+                "| {key} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                t(c("warm", "p50_ns")),
+                t(c("warm", "p99_ns")),
+                t(c("warm", "mean_ns")),
+                t(c("cold", "p50_ns")),
+                t(c("cold", "p99_ns")),
+                t(c("cold", "mean_ns")),
+                ratio(c("warm", "mean_ns"), c("cold", "mean_ns")),
+                c("warm", "gjk_calls_per_step").map_or("—".into(), |x| format!("{x:.2}"))
+            );
+        }
+    }
+    let _ = writeln!(w);
+
+    // The stages before and after.
+    let _ = writeln!(w, "## The cheap stages, before and after\n");
+    let _ = writeln!(
+        w,
+        "The Table 2 stages now against the same benches before the speed work (commit a6840f9's \
+         report on this machine, load 1.0; typed in from that report, not re-run).\n"
+    );
+    let _ = writeln!(
+        w,
+        "| stage | random: before | now | now / before | scenario A: before | now | now / before |\n\
+         |---|---:|---:|---:|---:|---:|---:|"
+    );
+    for (name, id, rb, sb) in BEFORE_12 {
+        let (rn, sn) = (
+            r.median(&format!("step_random/{id}")),
+            r.median(&format!("step_scenario_a/{id}")),
+        );
+        let _ = writeln!(
+            w,
+            "| {name} | {} | {} | {} | {} | {} | {} |",
+            t(Some(rb)),
+            t(rn),
+            ratio(rn, Some(rb)),
+            t(Some(sb)),
+            t(sn),
+            ratio(sn, Some(sb))
+        );
+    }
+    let _ = writeln!(w);
+
     let _ = writeln!(w, "## Scaling with refined link polytopes\n");
     let _ = writeln!(
         w,
@@ -613,45 +727,62 @@ fn report(
             verdict(ours.zip(coal).map(|(o, c)| o <= factor * c))
         );
     }
-    let seg = r.median("segment_closest_points");
-    let _ = writeln!(
-        w,
-        "| segment–segment ≤ 50 ns | {} | {} |",
-        t(seg),
-        verdict(seg.map(|s| s <= 50.0))
+    let co = |key: &str, side: &str| r.coherence(key, side, "mean_ns");
+    let (warm, cold) = (
+        co("scenario_a_1ms/hierarchical", "warm"),
+        co("scenario_a_1ms/hierarchical", "cold"),
     );
-    let p50 = r.latency("random/hierarchical", "p50_ns");
-    let crit = r.median("step_random/total/hierarchical");
+    let x = warm.zip(cold).map(|(w, c)| w / c);
     let _ = writeln!(
         w,
-        "| full step ≤ 1 µs median (random configurations) | {} per-call p50, {} criterion | {} |",
-        t(p50),
-        t(crit),
-        verdict(p50.map(|m| m <= 1000.0))
+        "| guard step, scenario A sweep at 1 ms: warm / cold ≤ 0.4 | {} / {} = {} | {} |",
+        t(warm),
+        t(cold),
+        x.map_or("—".into(), |x| format!("{x:.2}")),
+        verdict(x.map(|x| x <= 0.4))
     );
-    let p999 = r.latency("random/hierarchical", "p999_ns");
+    let h = r.median("step_random/total/hierarchical");
+    let a = r.median("step_random/total/all_pairs");
+    let x = a.zip(h).map(|(a, h)| a / h);
     let _ = writeln!(
         w,
-        "| full step p99.9 ≤ 5 µs | {} | {} |",
-        t(p999),
-        verdict(p999.map(|m| m <= 5000.0))
+        "| all-pairs / hierarchical step, PUMA cell, random configurations ≥ 5 | {} / {} = {} | {} |",
+        t(a),
+        t(h),
+        x.map_or("—".into(), |x| format!("{x:.2}")),
+        verdict(x.map(|x| x >= 5.0))
     );
-    for (v, want) in [(8, 5.0), (256, 20.0)] {
-        let h = r.median(&format!("scaling/hierarchical/{v}"));
-        let a = r.median(&format!("scaling/all_pairs/{v}"));
-        let x = a.zip(h).map(|(a, h)| a / h);
-        let _ = writeln!(
-            w,
-            "| hierarchical ≥ {want} × faster than all-pairs at {v} vertices/link | {}× | {} |",
-            x.map_or("—".into(), |x| format!("{x:.1}")),
-            verdict(x.map(|x| x >= want))
-        );
-    }
+    let h = r.median("cell_step_panda_pair/hierarchical");
+    let a = r.median("cell_step_panda_pair/all_pairs");
+    let x = a.zip(h).map(|(a, h)| a / h);
     let _ = writeln!(
         w,
-        "| `fmi2DoStep` (+ SetReal/GetReal) overhead ≤ 0.3 µs | {} (paired) | {} |",
+        "| all-pairs / hierarchical step, Panda-pair cell, random configurations ≥ 10 | {} / {} = {} | {} |",
+        t(a),
+        t(h),
+        x.map_or("—".into(), |x| format!("{x:.2}")),
+        verdict(x.map(|x| x >= 10.0))
+    );
+    let step = r.custom("fmu_overhead.json", "", "rust_step_ns");
+    let x = overhead.zip(step).map(|(o, s)| o / s);
+    let _ = writeln!(
+        w,
+        "| `fmi2SetReal` + `fmi2DoStep` + `fmi2GetReal` over `guard::step` ≤ 0.1 | {} / {} = {} (paired) | {} |",
         t(overhead),
-        verdict(overhead.map(|o| o <= 300.0))
+        t(step),
+        x.map_or("—".into(), |x| format!("{x:.3}")),
+        verdict(x.map(|x| x <= 0.1))
+    );
+    let _ = writeln!(
+        w,
+        "\nWhere it should land (not a ratio target): the PUMA step's median on this machine \
+         ≤ 1 µs. Now: per-call p50 {} and p99 {} on random configurations, {} and {} on \
+         scenario A's sweep at 1 ms (warm). Segment–segment closest points: {} (≤ 50 ns).",
+        t(r.latency("random/hierarchical", "p50_ns")),
+        t(r.latency("random/hierarchical", "p99_ns")),
+        t(r.coherence("scenario_a_1ms/hierarchical", "warm", "p50_ns")),
+        t(r.coherence("scenario_a_1ms/hierarchical", "warm", "p99_ns")),
+        t(r.median("segment_closest_points")),
     );
     Ok(md)
 }
