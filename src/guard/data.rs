@@ -7,6 +7,7 @@ use super::wrench::Loads;
 use super::Error;
 use crate::geometry::features::NearScratch;
 use crate::geometry::gjk::WarmStart;
+use crate::geometry::hull::HullView;
 use crate::geometry::overlap::PatchScratch;
 use crate::geometry::primitives::Coarse;
 use crate::geometry::shape::WorldShape;
@@ -31,7 +32,8 @@ pub struct Data {
     /// World-frame polytope vertices, `vertices[owner][body][vertex]`; valid where `fresh` is
     /// set.
     pub(crate) vertices: [Vec<Vec<Vec3>>; 3],
-    /// World pose of each curved primitive's frame (identity for polytopes).
+    /// World pose of each curved primitive's frame, or of a hill-climbed polytope's link frame
+    /// (identity for the other polytopes).
     pub(crate) primitive_pose: [Vec<Pose>; 3],
     /// Whether `vertices[owner][body]` and `primitive_pose` are for the current configuration.
     pub(crate) fresh: [Vec<bool>; 3],
@@ -184,8 +186,16 @@ impl Data {
         body: usize,
     ) -> Geometry<'a> {
         let owners = [Owner::Arm1, Owner::Arm2, Owner::Obstacle];
-        match &model.body(owners[owner.min(2)], body).primitive {
-            None => Geometry::Vertices(&self.vertices[owner][body]),
+        let o = owners[owner.min(2)];
+        match &model.body(o, body).primitive {
+            None => match model.climb(o, body) {
+                Some(topology) => Geometry::Hull(HullView {
+                    vertices: &self.vertices[owner][body],
+                    topology,
+                    rotation: &self.primitive_pose[owner][body].rot,
+                }),
+                None => Geometry::Vertices(&self.vertices[owner][body]),
+            },
             Some((shape, _)) => {
                 let p = &self.primitive_pose[owner][body];
                 Geometry::Primitive(WorldShape {
@@ -210,14 +220,18 @@ impl Data {
         }
         if let Some((_, pose)) = &b.primitive {
             self.primitive_pose[arm][body] = Pose { rot: r, trans: o }.compose(pose);
+        } else if model.climb(owner, body).is_some() {
+            self.primitive_pose[arm][body] = Pose { rot: r, trans: o };
         }
         self.fresh[arm][body] = true;
     }
 }
 
-/// A body's world geometry: polytope vertices, or a curved primitive with its exact support.
+/// A body's world geometry: polytope vertices (scanned, or hill-climbed for a large body), or a
+/// curved primitive with its exact support.
 pub(crate) enum Geometry<'a> {
     Vertices(&'a [Vec3]),
+    Hull(HullView<'a>),
     Primitive(WorldShape<'a>),
 }
 
@@ -226,6 +240,7 @@ impl crate::geometry::gjk::SupportMap for Geometry<'_> {
     fn support(&self, dir: &Vec3) -> (Vec3, usize) {
         match self {
             Geometry::Vertices(v) => v.support(dir),
+            Geometry::Hull(h) => h.support(dir),
             Geometry::Primitive(s) => s.support(dir),
         }
     }
@@ -234,6 +249,7 @@ impl crate::geometry::gjk::SupportMap for Geometry<'_> {
     fn vertex(&self, index: usize) -> Option<Vec3> {
         match self {
             Geometry::Vertices(v) => v.vertex(index),
+            Geometry::Hull(h) => h.vertex(index),
             Geometry::Primitive(s) => s.vertex(index),
         }
     }

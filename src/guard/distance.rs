@@ -284,37 +284,36 @@ impl Candidate {
             data.toward[pair],
         );
         let cfg = model.gjk_config();
-        let (r, state, warmed) = match (
+        let (ga, gb) = (
             data.geometry(model, a.0, a.1),
             data.geometry(model, b.0, b.1),
-        ) {
-            // Polytopes through the slice support directly: the PUMA cell's hot path. GJK ends
-            // on polytopes exactly (to rounding) whatever its start, so a warm start changes
-            // nothing but the work.
-            (Geometry::Vertices(va), Geometry::Vertices(vb)) => {
-                let (r, s) = gjk::distance_from(va, vb, cfg, &warm, &toward);
-                (r, s, warm.len > 0)
-            }
-            // On a curved primitive GJK stops within its tolerance (1e-10 relative) of the
-            // distance, at a point that depends on the start: these pairs always start cold,
-            // so a warm workspace reports what a cold one does.
-            (ga, gb) => {
-                let (r, s) = gjk::distance_towards(&ga, &gb, cfg, &toward);
-                (r, s, false)
-            }
-        };
-        if !use_warm {
-            // A cold query leaves the warm starts as they were.
-        } else if matches!(
-            (
-                data.geometry(model, a.0, a.1),
-                data.geometry(model, b.0, b.1)
-            ),
-            (Geometry::Vertices(_), Geometry::Vertices(_))
-        ) {
-            data.warm[pair] = state.warm_start();
+        );
+        // GJK ends on polytopes exactly (to rounding) whatever its start, so a warm start
+        // changes nothing but the work. On a curved primitive it stops within its tolerance
+        // (1e-10 relative) of the distance, at a point that depends on the start: those pairs
+        // always start cold, so a warm workspace reports what a cold one does.
+        let polytopes =
+            !matches!(ga, Geometry::Primitive(_)) && !matches!(gb, Geometry::Primitive(_));
+        let warm = if polytopes {
+            warm
         } else {
-            data.warm[pair] = gjk::WarmStart::default();
+            gjk::WarmStart::default()
+        };
+        let (r, state) = match (ga, gb) {
+            // Polytopes through the slice support directly: the PUMA cell's hot path.
+            (Geometry::Vertices(va), Geometry::Vertices(vb)) => {
+                gjk::distance_from(va, vb, cfg, &warm, &toward)
+            }
+            (ga, gb) => gjk::distance_from(&ga, &gb, cfg, &warm, &toward),
+        };
+        let warmed = warm.len > 0;
+        // A cold query leaves the warm starts as they were.
+        if use_warm {
+            data.warm[pair] = if polytopes {
+                state.warm_start()
+            } else {
+                gjk::WarmStart::default()
+            };
         }
         self.calls += 1;
         self.iterations = self.iterations.max(r.iterations);
@@ -353,15 +352,18 @@ impl Candidate {
             // depends on the simplex it starts from: it starts from the cold query's, so that
             // a warm workspace reports what a cold one does.
             let state = match (self.warmed, &self.state) {
-                (true, Some(_)) => match (
-                    data.geometry(model, a.0, a.1),
-                    data.geometry(model, b.0, b.1),
-                ) {
-                    (Geometry::Vertices(ga), Geometry::Vertices(gb)) => Some(
-                        gjk::distance_towards(ga, gb, model.gjk_config(), &data.toward[pair]).1,
-                    ),
-                    _ => self.state,
-                },
+                (true, Some(_)) => {
+                    let (cfg, toward) = (model.gjk_config(), &data.toward[pair]);
+                    match (
+                        data.geometry(model, a.0, a.1),
+                        data.geometry(model, b.0, b.1),
+                    ) {
+                        (Geometry::Vertices(ga), Geometry::Vertices(gb)) => {
+                            Some(gjk::distance_towards(ga, gb, cfg, toward).1)
+                        }
+                        (ga, gb) => Some(gjk::distance_towards(&ga, &gb, cfg, toward).1),
+                    }
+                }
                 _ => self.state,
             };
             let pen = match (

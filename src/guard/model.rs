@@ -10,6 +10,7 @@ use super::impedance::D_FLOOR;
 use super::Error;
 use crate::cell::{BodyRef, CellError, CellSpec};
 use crate::geometry::gjk::GjkConfig;
+use crate::geometry::hull::HullTopology;
 use crate::geometry::polytope::Facets;
 use crate::geometry::primitives::Coarse;
 use crate::geometry::shape::Shape;
@@ -355,6 +356,28 @@ fn facets_of(arms: &[Arm; 2], obstacles: &[Obstacle]) -> [Vec<Option<Facets>>; 3
     ]
 }
 
+/// Polytope bodies with at least this many vertices get hill-climbing support (steepest ascent
+/// over the hull's edge graph, [`HullTopology`]) instead of a scan of every vertex. Measured on
+/// the reference pairs (BENCHMARKS.md, geometry kernels): the scan wins at 16 vertices, the
+/// climb from about 48 on (the Panda's link meshes have 102 and 152).
+pub const HILL_CLIMB_MIN_VERTICES: usize = 48;
+
+/// The hill-climbing topology of every polytope body large enough for it to win.
+fn climbs_of(arms: &[Arm; 2], obstacles: &[Obstacle]) -> [Vec<Option<HullTopology>>; 3] {
+    let of = |b: &Body| {
+        if b.primitive.is_some() || b.vertices.len() < HILL_CLIMB_MIN_VERTICES {
+            None
+        } else {
+            HullTopology::new(&b.vertices)
+        }
+    };
+    [
+        arms[0].bodies.iter().map(of).collect(),
+        arms[1].bodies.iter().map(of).collect(),
+        obstacles.iter().map(|o| of(&o.body)).collect(),
+    ]
+}
+
 /// The immutable description the step borrows: configuration, the two arms, obstacles, the
 /// pairs to check and GJK settings.
 #[derive(Debug, Clone, PartialEq)]
@@ -369,6 +392,8 @@ pub struct Model {
     /// Boundary triangles and edges of every polytope body, `facets[owner][body]` (`None` for
     /// curved primitives): the contact model's features and overlap patches.
     facets: [Vec<Option<Facets>>; 3],
+    /// Hill-climbing topology of the large polytope bodies (see [`HILL_CLIMB_MIN_VERTICES`]).
+    climb: [Vec<Option<HullTopology>>; 3],
 }
 
 /// How far (m) a body's point may lie outside its coarse model: the search lowers every bound
@@ -438,6 +463,7 @@ impl Model {
             .collect();
         let arms = [Arm::puma(bodies.clone()), Arm::puma(bodies)];
         let facets = facets_of(&arms, &[]);
+        let climb = climbs_of(&arms, &[]);
         Ok(Self {
             config,
             name: "DualArmGuard".to_string(),
@@ -447,6 +473,7 @@ impl Model {
             gjk: GjkConfig::default(),
             warnings: Vec::new(),
             facets,
+            climb,
         })
     }
 
@@ -631,6 +658,7 @@ impl Model {
         }
         let arms = [arm1, arm2];
         let facets = facets_of(&arms, &obstacles);
+        let climb = climbs_of(&arms, &obstacles);
         Ok(Self {
             config,
             name: spec.name.clone(),
@@ -640,6 +668,7 @@ impl Model {
             gjk: GjkConfig::default(),
             warnings,
             facets,
+            climb,
         })
     }
 
@@ -699,6 +728,13 @@ impl Model {
     #[inline]
     pub fn facets(&self, owner: Owner, index: usize) -> Option<&Facets> {
         self.facets[owner.index()].get(index)?.as_ref()
+    }
+
+    /// The hill-climbing topology of body `index` of `owner`, for a polytope with at least
+    /// [`HILL_CLIMB_MIN_VERTICES`] vertices.
+    #[inline]
+    pub fn climb(&self, owner: Owner, index: usize) -> Option<&HullTopology> {
+        self.climb[owner.index()].get(index)?.as_ref()
     }
 
     /// The most distinct faces of any polytope body.
