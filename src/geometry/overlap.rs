@@ -43,10 +43,19 @@ pub struct Piece {
     pub area_normal: Vec3,
 }
 
-/// Scratch for [`contact_pieces`]: the other body's planes.
-#[derive(Debug, Clone, Default)]
+/// Scratch for [`contact_pieces`]: the other body's planes, and the two polygon buffers the
+/// clipping alternates between (kept here: zeroing 3 KB of buffers on the stack for every
+/// body pair in contact was a visible share of the step).
+#[derive(Debug, Clone)]
 pub struct PatchScratch {
     planes: Vec<(Vec3, f64)>,
+    polygons: Box<[[Vec3; MAX_POLYGON]; 2]>,
+}
+
+impl Default for PatchScratch {
+    fn default() -> Self {
+        Self::new(0)
+    }
 }
 
 impl PatchScratch {
@@ -54,6 +63,7 @@ impl PatchScratch {
     pub fn new(faces: usize) -> Self {
         Self {
             planes: Vec::with_capacity(faces),
+            polygons: Box::new([[Vec3::zeros(); MAX_POLYGON]; 2]),
         }
     }
 }
@@ -77,14 +87,15 @@ pub fn contact_pieces(
     if fa.faces.len() > scratch.planes.capacity() || fb.faces.len() > scratch.planes.capacity() {
         return None;
     }
-    let (na, ca, sa) = inside_surface(a, fa, b, fb, &mut scratch.planes, |c, n| {
+    let PatchScratch { planes, polygons } = scratch;
+    let (na, ca, sa) = inside_surface(a, fa, b, fb, planes, polygons, |c, n| {
         f(Piece {
             on_a: true,
             centroid: c,
             area_normal: n,
         })
     });
-    let (nb, cb, sb) = inside_surface(b, fb, a, fa, &mut scratch.planes, |c, n| {
+    let (nb, cb, sb) = inside_surface(b, fb, a, fa, planes, polygons, |c, n| {
         f(Piece {
             on_a: false,
             centroid: c,
@@ -116,6 +127,7 @@ fn inside_surface(
     b: &[Vec3],
     fb: &Facets,
     planes: &mut Vec<(Vec3, f64)>,
+    bufs: &mut [[Vec3; MAX_POLYGON]; 2],
     mut piece: impl FnMut(Vec3, Vec3),
 ) -> (Vec3, Vec3, f64) {
     let zero = (Vec3::zeros(), Vec3::zeros(), 0.0);
@@ -135,7 +147,6 @@ fn inside_surface(
     }
     let (lo, hi) = bounds(b);
     let (mut n_sum, mut x_sum, mut area) = zero;
-    let mut bufs = [[Vec3::zeros(); MAX_POLYGON]; 2];
     'triangles: for t in &fa.triangles {
         let [p, q, r] = t.map(|i| a.get(i as usize).copied());
         let (Some(p), Some(q), Some(r)) = (p, q, r) else {
@@ -146,7 +157,7 @@ fn inside_surface(
         if (0..3).any(|k| tlo[k] > hi[k] || thi[k] < lo[k]) {
             continue;
         }
-        let [b0, b1] = &mut bufs;
+        let [b0, b1] = &mut *bufs;
         let (mut cur, mut nxt) = (b0, b1);
         cur[..3].copy_from_slice(&[p, q, r]);
         let mut len = 3;
