@@ -41,11 +41,15 @@ pub struct Feature {
     pub fade: f64,
 }
 
-/// Scratch for [`for_each_near`]: room for the vertex indices of the largest body.
+/// Scratch for [`for_each_near`]: room for the vertex indices of the largest body, and a mark
+/// per triangle so that a vertex meets each triangle of the other body once (a triangle has up
+/// to three near vertices, and face-to-face all of them are near).
 #[derive(Debug, Clone, Default)]
 pub struct NearScratch {
     a: Vec<u32>,
     b: Vec<u32>,
+    seen: Vec<u32>,
+    stamp: u32,
 }
 
 impl NearScratch {
@@ -55,6 +59,9 @@ impl NearScratch {
         Self {
             a: Vec::with_capacity(vertices),
             b: Vec::with_capacity(vertices),
+            // A closed triangulated surface of V vertices has 2V − 4 triangles.
+            seen: vec![0; 2 * vertices],
+            stamp: 0,
         }
     }
 }
@@ -89,7 +96,12 @@ pub fn for_each_near(
     let gap_a = |i: u32| a.get(i as usize).map_or(f64::INFINITY, |v| ha - n.dot(v));
     let gap_b = |i: u32| b.get(i as usize).map_or(f64::INFINITY, |v| n.dot(v) - hb);
     // Only vertices within the slack of their plane can carry a feature within reach.
-    let (na, nb) = (&mut scratch.a, &mut scratch.b);
+    let NearScratch {
+        a: na,
+        b: nb,
+        seen,
+        stamp,
+    } = scratch;
     na.clear();
     nb.clear();
     na.extend((0..a.len() as u32).filter(|&i| gap_a(i) <= slack));
@@ -99,10 +111,18 @@ pub fn for_each_near(
     // reach has a vertex within the slack), pruned by the ball each vertex's triangles lie in.
     let mut vertex_features =
         |vs: &[Vec3], near_v: &[u32], other: &[Vec3], fo: &Facets, near_o: &[u32], a_side: bool| {
+            // Marks are stamps, so nothing is cleared between vertices; a body with more
+            // triangles than the marks (none the scratch was sized for) is not deduplicated.
+            let dedupe = fo.triangles.len() <= seen.len();
             for &i in near_v {
                 let Some(v) = vs.get(i as usize) else {
                     continue;
                 };
+                *stamp = stamp.wrapping_add(1);
+                if *stamp == 0 {
+                    seen.fill(0);
+                    *stamp = 1;
+                }
                 let mut best: Option<(f64, Vec3)> = None;
                 for &j in near_o {
                     let (Some(o), Some(&r)) = (other.get(j as usize), fo.spread.get(j as usize))
@@ -114,6 +134,13 @@ pub fn for_each_near(
                         continue;
                     }
                     for &t in fo.triangles_at(j as usize) {
+                        if dedupe {
+                            match seen.get_mut(t as usize) {
+                                Some(m) if *m == *stamp => continue,
+                                Some(m) => *m = *stamp,
+                                None => {}
+                            }
+                        }
                         let Some(tri) = fo.triangles.get(t as usize) else {
                             continue;
                         };
