@@ -50,6 +50,19 @@ pub struct NearScratch {
     b: Vec<u32>,
     seen: Vec<u32>,
     stamp: u32,
+    /// B's edges at its near vertices, each once, with what the edge–edge test needs of them:
+    /// gathered once rather than for every edge of A.
+    edges_b: Vec<NearEdge>,
+}
+
+/// An edge at a near vertex: its ends, the smaller gap of its ends to the support plane, its
+/// midpoint and half length.
+#[derive(Debug, Clone, Copy)]
+struct NearEdge {
+    ends: [Vec3; 2],
+    gap: f64,
+    mid: Vec3,
+    half: f64,
 }
 
 impl NearScratch {
@@ -62,6 +75,8 @@ impl NearScratch {
             // A closed triangulated surface of V vertices has 2V − 4 triangles.
             seen: vec![0; 2 * vertices],
             stamp: 0,
+            // A closed triangulated surface of V vertices has 3V − 6 edges.
+            edges_b: Vec::with_capacity(3 * vertices),
         }
     }
 }
@@ -70,7 +85,8 @@ impl NearScratch {
 /// (world-frame vertices and their [`Facets`]) whose distance is at most `limit`, given their
 /// distance `d > 0` and the unit normal `n` from A to B. Vertex–surface features are a vertex
 /// and the nearest point of the other polytope's triangles near its supporting plane. Returns
-/// false (having reported nothing) when a body has more vertices than `scratch` has room for.
+/// false (having reported nothing) when a body has more vertices (or B more edges) than
+/// `scratch` has room for.
 /// Allocates nothing.
 #[allow(clippy::too_many_arguments)]
 pub fn for_each_near(
@@ -84,7 +100,10 @@ pub fn for_each_near(
     scratch: &mut NearScratch,
     mut f: impl FnMut(Feature),
 ) -> bool {
-    if a.len() > scratch.a.capacity() || b.len() > scratch.b.capacity() {
+    if a.len() > scratch.a.capacity()
+        || b.len() > scratch.b.capacity()
+        || fb.edges.len() > scratch.edges_b.capacity()
+    {
         return false;
     }
     let slack = limit - d;
@@ -101,6 +120,7 @@ pub fn for_each_near(
         b: nb,
         seen,
         stamp,
+        edges_b,
     } = scratch;
     na.clear();
     nb.clear();
@@ -179,6 +199,26 @@ pub fn for_each_near(
             (gap(other) > slack || v < other).then_some([p, q])
         })
     };
+    edges_b.clear();
+    for &vb in nb.iter() {
+        for &eb in fb.edges_at(vb as usize) {
+            let Some([j0, j1]) = edge_once(fb, vb, eb, &gap_b) else {
+                continue;
+            };
+            let (Some(&b0), Some(&b1)) = (b.get(j0 as usize), b.get(j1 as usize)) else {
+                continue;
+            };
+            // Within the capacity (checked above): every edge of B appears at most once.
+            if edges_b.len() < edges_b.capacity() {
+                edges_b.push(NearEdge {
+                    ends: [b0, b1],
+                    gap: gap_b(j0).min(gap_b(j1)),
+                    mid: (b0 + b1) * 0.5,
+                    half: (b1 - b0).norm() * 0.5,
+                });
+            }
+        }
+    }
     for &va in na.iter() {
         for &ea in fa.edges_at(va as usize) {
             let Some([i0, i1]) = edge_once(fa, va, ea, &gap_a) else {
@@ -189,43 +229,35 @@ pub fn for_each_near(
             };
             let ga = gap_a(i0).min(gap_a(i1));
             let (ma, ra) = ((a0 + a1) * 0.5, (a1 - a0).norm() * 0.5);
-            for &vb in nb.iter() {
-                for &eb in fb.edges_at(vb as usize) {
-                    let Some([j0, j1]) = edge_once(fb, vb, eb, &gap_b) else {
-                        continue;
-                    };
-                    if ga + gap_b(j0).min(gap_b(j1)) > slack {
-                        continue;
-                    }
-                    let (Some(b0), Some(b1)) = (b.get(j0 as usize), b.get(j1 as usize)) else {
-                        continue;
-                    };
-                    // Two segments are at least their midpoints' distance less both half
-                    // lengths apart.
-                    let rb = (b1 - b0).norm() * 0.5;
-                    if (ma - (b0 + b1) * 0.5).norm() - ra - rb > limit {
-                        continue;
-                    }
-                    let (u, w) = (a1 - a0, b1 - b0);
-                    let (uu, ww) = (u.norm_squared(), w.norm_squared());
-                    if uu.is_nan() || ww.is_nan() || uu <= 0.0 || ww <= 0.0 {
-                        continue;
-                    }
-                    let sin2 = u.cross(&w).norm_squared() / (uu * ww);
-                    let fade = (sin2 / PARALLEL_FADE_SIN2).min(1.0);
-                    if fade.is_nan() || fade <= 0.0 {
-                        continue;
-                    }
-                    let c = closest_points(a0, a1, b0, b1);
-                    let g = c.distance_sq.sqrt();
-                    if g <= limit && g > 0.0 {
-                        f(Feature {
-                            p1: c.c1,
-                            p2: c.c2,
-                            distance: g,
-                            fade,
-                        });
-                    }
+            for e in edges_b.iter() {
+                if ga + e.gap > slack {
+                    continue;
+                }
+                let [b0, b1] = &e.ends;
+                // Two segments are at least their midpoints' distance less both half lengths
+                // apart.
+                if (ma - e.mid).norm() - ra - e.half > limit {
+                    continue;
+                }
+                let (u, w) = (a1 - a0, b1 - b0);
+                let (uu, ww) = (u.norm_squared(), w.norm_squared());
+                if uu.is_nan() || ww.is_nan() || uu <= 0.0 || ww <= 0.0 {
+                    continue;
+                }
+                let sin2 = u.cross(&w).norm_squared() / (uu * ww);
+                let fade = (sin2 / PARALLEL_FADE_SIN2).min(1.0);
+                if fade.is_nan() || fade <= 0.0 {
+                    continue;
+                }
+                let c = closest_points(a0, a1, b0, b1);
+                let g = c.distance_sq.sqrt();
+                if g <= limit && g > 0.0 {
+                    f(Feature {
+                        p1: c.c1,
+                        p2: c.c2,
+                        distance: g,
+                        fade,
+                    });
                 }
             }
         }
