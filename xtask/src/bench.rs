@@ -24,9 +24,6 @@ const PAPER: [(&str, Option<f64>, Option<f64>); 5] = [
     ("total", Some(47.27), Some(92.769)),
 ];
 
-/// coal's own C++ GJK on this machine (µs), as given in the issue.
-const COAL_US: [(&str, f64); 3] = [("box8", 0.34), ("hull16", 0.61), ("hull256", 4.6)];
-
 pub fn run(args: &[String]) -> Result<(), String> {
     let mut report_only = false;
     let mut quick = false;
@@ -48,7 +45,12 @@ pub fn run(args: &[String]) -> Result<(), String> {
     let home = target.join("criterion");
     let load_before = read_trim("/proc/loadavg");
     if !report_only {
-        let benches = bench_names(&root)?;
+        // coal's peer is its own step (it builds C++ against a wheel), not a criterion bench.
+        crate::peer::run(&target, &home, quick)?;
+        let benches: Vec<String> = bench_names(&root)?
+            .into_iter()
+            .filter(|b| b != crate::peer::BENCH)
+            .collect();
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
         let mut cmd = Command::new(cargo);
         cmd.args(["bench", "-p", "dual-arm-guard"]);
@@ -195,7 +197,7 @@ impl Results {
 }
 
 /// A time in ns as a table cell, in ns below 1 µs and µs above.
-fn t(ns: Option<f64>) -> String {
+pub(crate) fn t(ns: Option<f64>) -> String {
     match ns {
         Some(v) if v < 1000.0 => format!("{v:.0} ns"),
         Some(v) => format!("{:.2} µs", v / 1000.0),
@@ -210,7 +212,7 @@ fn ratio(a: Option<f64>, b: Option<f64>) -> String {
     }
 }
 
-fn verdict(ok: Option<bool>) -> &'static str {
+pub(crate) fn verdict(ok: Option<bool>) -> &'static str {
     match ok {
         Some(true) => "**met**",
         Some(false) => "missed",
@@ -461,14 +463,14 @@ fn report(
          (the pair unchanged, the best case for a control loop). *Hill-climb*: \
          `geometry::hull::ConvexHull` (steepest ascent over the hull's edge graph instead of a \
          scan of every vertex; hull built outside the timed loop), also checked against the \
-         reference; the guard itself uses the brute-force scan. coal: its own C++ GJK measured \
-         on this machine (given, not re-run here).\n"
+         reference; the guard itself uses the brute-force scan. These are criterion medians; \
+         the ratios to coal come from the same-run table below.\n"
     );
     let _ = writeln!(
         w,
-        "| class | ours cold | ours warm | ours hill-climb cold | hill-climb warm | parry distance | parry closest_points | best ours cold / parry | coal | best ours cold / coal |"
+        "| class | ours cold | ours warm | ours hill-climb cold | hill-climb warm | parry distance | parry closest_points | best ours cold / parry |"
     );
-    let _ = writeln!(w, "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    let _ = writeln!(w, "|---|---:|---:|---:|---:|---:|---:|---:|");
     for class in [
         "box8",
         "hull16",
@@ -479,11 +481,10 @@ fn report(
         "intersecting",
     ] {
         let g = |id: &str| r.median(&format!("gjk_{class}/{id}"));
-        let coal = COAL_US.iter().find(|c| c.0 == class).map(|c| c.1 * 1000.0);
         let best = best_cold(r, class);
         let _ = writeln!(
             w,
-            "| {class} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {class} | {} | {} | {} | {} | {} | {} | {} |",
             t(g("ours_cold")),
             t(g("ours_warm")),
             t(g("ours_hill")),
@@ -491,11 +492,10 @@ fn report(
             t(g("parry")),
             t(g("parry_closest_points")),
             ratio(best, g("parry")),
-            t(coal),
-            ratio(best, coal)
         );
     }
     let _ = writeln!(w);
+    crate::peer::kernels(w, &r.home);
     let _ = writeln!(w, "| kernel | median |\n|---|---:|");
     let _ = writeln!(
         w,
@@ -601,18 +601,7 @@ fn report(
     // Targets.
     let _ = writeln!(w, "## Targets\n");
     let _ = writeln!(w, "| target | now | status |\n|---|---:|---|");
-    for (class, factor) in [("box8", 0.5), ("hull16", 0.5), ("hull256", 0.35)] {
-        let ours = best_cold(r, class);
-        let coal = COAL_US.iter().find(|c| c.0 == class).map(|c| c.1 * 1000.0);
-        let _ = writeln!(
-            w,
-            "| GJK {class} ≤ {factor} × coal ({}) | {} ({}×) | {} |",
-            t(coal.map(|c| c * factor)),
-            t(ours),
-            ratio(ours, coal),
-            verdict(ours.zip(coal).map(|(o, c)| o <= factor * c))
-        );
-    }
+    crate::peer::gjk_targets(w, &r.home);
     let seg = r.median("segment_closest_points");
     let _ = writeln!(
         w,
@@ -666,7 +655,7 @@ fn best_cold(r: &Results, class: &str) -> Option<f64> {
     }
 }
 
-fn first3(loadavg: &str) -> String {
+pub(crate) fn first3(loadavg: &str) -> String {
     loadavg
         .split_whitespace()
         .take(3)

@@ -9,6 +9,7 @@ mod ffi;
 mod fmu;
 mod harden;
 mod paper;
+mod peer;
 mod setup;
 mod util;
 
@@ -22,7 +23,8 @@ cargo xtask <command>
                   file given (also: cargo fmu); fmu --test: build and run the FMU tests only
   paper [ARGS]    build the FMUs and co-simulate the paper's scenarios and the UR5 cell's (also: cargo paper)
   header [--check] regenerate include/dual_arm_guard.h with cbindgen (--check: fail if stale)
-  bench [--quick | --report-only]  run the criterion benches and write BENCHMARKS.md
+  bench [--quick | --report-only]  run the criterion benches and the coal peer (built here
+                  against the pinned coal wheel), then write BENCHMARKS.md
   fuzz [TARGET...] [--time S] [--jobs N]  run the cargo-fuzz targets (default 600 s each)
   soak [--steps N] 10^6 random steps per mode under AddressSanitizer
   setup           install system packages and the Python venv only";
