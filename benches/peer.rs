@@ -196,7 +196,7 @@ struct Class<'a> {
     coal_pairs: Vec<u32>,
 }
 
-fn time_ours(c: &Class, method: &str, passes: u32, coal: &Coal) -> Result<Option<f64>, String> {
+fn time_method(c: &Class, method: &str, passes: u32, coal: &Coal) -> Result<Option<f64>, String> {
     let cfg = GjkConfig::default();
     let id = Pose::identity();
     let queries = f64::from(passes) * c.set.pairs.len() as f64;
@@ -270,15 +270,19 @@ fn check(c: &Class, coal: &Coal) -> Result<Map<String, Value>, String> {
                 }
                 _ => unreachable!(),
             };
-            let err = (d - reference).abs();
-            // NaN counts as a mismatch.
-            if !(err <= AGREE) {
+            // A NaN result is a mismatch, and the worst error possible.
+            let err = if d.is_nan() {
+                f64::INFINITY
+            } else {
+                (d - reference).abs()
+            };
+            if err > AGREE {
                 if bad == 0 {
                     first_bad = json!({"pair": k, "got": d, "reference": reference});
                 }
                 bad += 1;
             }
-            worst = worst.max(if err.is_nan() { f64::INFINITY } else { err });
+            worst = worst.max(err);
         }
         if method == "ours_hill" && c.hulls.is_none() {
             continue;
@@ -367,7 +371,7 @@ fn run(path: &str, rounds: usize) -> Result<(), String> {
         );
 
         // Same passes per sample for every method, sized on our cold query.
-        let one = time_ours(&class, "ours_cold", 1, &coal)?.unwrap_or(1.0);
+        let one = time_method(&class, "ours_cold", 1, &coal)?.unwrap_or(1.0);
         let passes = (SAMPLE_NS / (one * set.pairs.len() as f64)).ceil().max(1.0) as u32;
         let mut samples: Vec<Vec<f64>> = vec![Vec::with_capacity(rounds); METHODS.len()];
         for r in 0..rounds {
@@ -377,8 +381,8 @@ fn run(path: &str, rounds: usize) -> Result<(), String> {
                 // the caches (as in criterion's loops), not with the previous method's — which
                 // would favour whichever method follows another on the same shapes (coal's
                 // two queries share theirs).
-                time_ours(&class, METHODS[m], 1, &coal)?;
-                if let Some(ns) = time_ours(&class, METHODS[m], passes, &coal)? {
+                time_method(&class, METHODS[m], 1, &coal)?;
+                if let Some(ns) = time_method(&class, METHODS[m], passes, &coal)? {
                     samples[m].push(ns);
                 }
             }

@@ -124,24 +124,35 @@ fn build(dir: &Path) -> Result<PathBuf, Failure> {
     let lib = dir.join("coal_peer.so");
     let libdir = prefix.join("lib");
     let mut cc = Command::new("g++");
-    cc.args(["-std=c++17", "-O3", "-DNDEBUG", "-fPIC", "-shared", "-w"])
-        // coal's exported compile definitions (lib/cmake/coal/coalTargets.cmake), so the
-        // headers describe the library as it was built.
-        .args([
-            "-DCOAL_HAS_OCTOMAP",
-            "-DCOAL_HAVE_OCTOMAP",
-            "-DOCTOMAP_MAJOR_VERSION=1",
-            "-DOCTOMAP_MINOR_VERSION=10",
-            "-DOCTOMAP_PATCH_VERSION=0",
-        ])
-        .arg(format!("-I{}", prefix.join("include").display()))
-        .arg(format!("-I{}", prefix.join("include/eigen3").display()))
-        .arg(root().join("benches/peer/coal_peer.cpp"))
-        .arg("-o")
-        .arg(&lib)
-        .arg(format!("-L{}", libdir.display()))
-        .arg("-lcoal")
-        .arg(format!("-Wl,-rpath,{}", libdir.display()));
+    // -isystem: warnings in our shim, none from coal's, Eigen's or Boost's headers.
+    cc.args([
+        "-std=c++17",
+        "-O3",
+        "-DNDEBUG",
+        "-fPIC",
+        "-shared",
+        "-Wall",
+        "-Wextra",
+    ])
+    // coal's exported compile definitions (lib/cmake/coal/coalTargets.cmake), so the
+    // headers describe the library as it was built.
+    .args([
+        "-DCOAL_HAS_OCTOMAP",
+        "-DCOAL_HAVE_OCTOMAP",
+        "-DOCTOMAP_MAJOR_VERSION=1",
+        "-DOCTOMAP_MINOR_VERSION=10",
+        "-DOCTOMAP_PATCH_VERSION=0",
+    ])
+    .arg("-isystem")
+    .arg(prefix.join("include"))
+    .arg("-isystem")
+    .arg(prefix.join("include/eigen3"))
+    .arg(root().join("benches/peer/coal_peer.cpp"))
+    .arg("-o")
+    .arg(&lib)
+    .arg(format!("-L{}", libdir.display()))
+    .arg("-lcoal")
+    .arg(format!("-Wl,-rpath,{}", libdir.display()));
     util::run(&mut cc)
         .map_err(|e| Failure::new("cannot build benches/peer/coal_peer.cpp with g++", e))?;
     Ok(lib)
