@@ -495,7 +495,6 @@ fn report(
         );
     }
     let _ = writeln!(w);
-    crate::peer::kernels(w, &r.home);
     let _ = writeln!(w, "| kernel | median |\n|---|---:|");
     let _ = writeln!(
         w,
@@ -507,6 +506,7 @@ fn report(
         "| one coarse bound (elliptic cylinder vs cylinder / sphere) | {} |\n",
         t(r.median("coarse_bound"))
     );
+    crate::peer::kernels(w, &r.home);
 
     // FMU.
     let fmu = r.median("fmu/do_step");
