@@ -2,8 +2,8 @@
 //!
 //! Medians come from criterion's `estimates.json`; per-call step percentiles (which criterion's
 //! per-sample means cannot give) from `criterion/custom/step_latency.json`, written by
-//! `benches/guard.rs`. xtask has no dependencies, so the few numbers needed are read with a
-//! minimal key search instead of a JSON library.
+//! `benches/guard.rs` (and its other `custom/` files, read with a minimal key search); the
+//! same-run coal comparison from `custom/peer.json` (see `peer.rs`).
 
 use crate::util;
 use std::fmt::Write as _;
@@ -55,9 +55,6 @@ const BEFORE_12: [(&str, &str, f64, f64); 6] = [
     ),
 ];
 
-/// coal's own C++ GJK on this machine (µs), as given in the issue.
-const COAL_US: [(&str, f64); 3] = [("box8", 0.34), ("hull16", 0.61), ("hull256", 4.6)];
-
 pub fn run(args: &[String]) -> Result<(), String> {
     let mut report_only = false;
     let mut quick = false;
@@ -79,7 +76,12 @@ pub fn run(args: &[String]) -> Result<(), String> {
     let home = target.join("criterion");
     let load_before = read_trim("/proc/loadavg");
     if !report_only {
-        let benches = bench_names(&root)?;
+        // coal's peer is its own step (it builds C++ against a wheel), not a criterion bench.
+        crate::peer::run(&target, &home, quick)?;
+        let benches: Vec<String> = bench_names(&root)?
+            .into_iter()
+            .filter(|b| b != crate::peer::BENCH)
+            .collect();
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
         let mut cmd = Command::new(cargo);
         cmd.args(["bench", "-p", "dual-arm-guard"]);
@@ -234,7 +236,7 @@ impl Results {
 }
 
 /// A time in ns as a table cell, in ns below 1 µs and µs above.
-fn t(ns: Option<f64>) -> String {
+pub(crate) fn t(ns: Option<f64>) -> String {
     match ns {
         Some(v) if v < 1000.0 => format!("{v:.0} ns"),
         Some(v) => format!("{:.2} µs", v / 1000.0),
@@ -249,7 +251,7 @@ fn ratio(a: Option<f64>, b: Option<f64>) -> String {
     }
 }
 
-fn verdict(ok: Option<bool>) -> &'static str {
+pub(crate) fn verdict(ok: Option<bool>) -> &'static str {
     match ok {
         Some(true) => "**met**",
         Some(false) => "missed",
@@ -575,14 +577,15 @@ fn report(
          (the pair unchanged, the best case for a control loop). *Hill-climb*: \
          `geometry::hull::ConvexHull` (steepest ascent over the hull's edge graph instead of a \
          scan of every vertex; hull built outside the timed loop), also checked against the \
-         reference; the guard itself uses the brute-force scan. coal: its own C++ GJK measured \
-         on this machine (given, not re-run here).\n"
+         reference; the guard hill-climbs polytope bodies of 48 vertices or more \
+         (`guard::model::HILL_CLIMB_MIN_VERTICES`) and scans the others. These are criterion medians; \
+         the ratios to coal come from the same-run table below.\n"
     );
     let _ = writeln!(
         w,
-        "| class | ours cold | ours warm | ours hill-climb cold | hill-climb warm | parry distance | parry closest_points | best ours cold / parry | coal | best ours cold / coal |"
+        "| class | ours cold | ours warm | ours hill-climb cold | hill-climb warm | parry distance | parry closest_points | best ours cold / parry |"
     );
-    let _ = writeln!(w, "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    let _ = writeln!(w, "|---|---:|---:|---:|---:|---:|---:|---:|");
     for class in [
         "box8",
         "hull16",
@@ -593,11 +596,10 @@ fn report(
         "intersecting",
     ] {
         let g = |id: &str| r.median(&format!("gjk_{class}/{id}"));
-        let coal = COAL_US.iter().find(|c| c.0 == class).map(|c| c.1 * 1000.0);
         let best = best_cold(r, class);
         let _ = writeln!(
             w,
-            "| {class} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {class} | {} | {} | {} | {} | {} | {} | {} |",
             t(g("ours_cold")),
             t(g("ours_warm")),
             t(g("ours_hill")),
@@ -605,8 +607,6 @@ fn report(
             t(g("parry")),
             t(g("parry_closest_points")),
             ratio(best, g("parry")),
-            t(coal),
-            ratio(best, coal)
         );
     }
     let _ = writeln!(w);
@@ -621,6 +621,7 @@ fn report(
         "| one coarse bound (elliptic cylinder vs cylinder / sphere) | {} |\n",
         t(r.median("coarse_bound"))
     );
+    crate::peer::kernels(w, &r.home);
 
     // FMU.
     let fmu = r.median("fmu/do_step");
@@ -715,18 +716,7 @@ fn report(
     // Targets.
     let _ = writeln!(w, "## Targets\n");
     let _ = writeln!(w, "| target | now | status |\n|---|---:|---|");
-    for (class, factor) in [("box8", 0.5), ("hull16", 0.5), ("hull256", 0.35)] {
-        let ours = best_cold(r, class);
-        let coal = COAL_US.iter().find(|c| c.0 == class).map(|c| c.1 * 1000.0);
-        let _ = writeln!(
-            w,
-            "| GJK {class} ≤ {factor} × coal ({}) | {} ({}×) | {} |",
-            t(coal.map(|c| c * factor)),
-            t(ours),
-            ratio(ours, coal),
-            verdict(ours.zip(coal).map(|(o, c)| o <= factor * c))
-        );
-    }
+    crate::peer::gjk_targets(w, &r.home);
     let co = |key: &str, side: &str| r.coherence(key, side, "mean_ns");
     let (warm, cold) = (
         co("scenario_a_1ms/hierarchical", "warm"),
@@ -797,7 +787,7 @@ fn best_cold(r: &Results, class: &str) -> Option<f64> {
     }
 }
 
-fn first3(loadavg: &str) -> String {
+pub(crate) fn first3(loadavg: &str) -> String {
     loadavg
         .split_whitespace()
         .take(3)
