@@ -299,10 +299,20 @@ impl Candidate {
         } else {
             gjk::WarmStart::default()
         };
+        // Each polytope combination monomorphised: a support call through the enum's match
+        // costs as much as an 8-vertex scan.
         let (r, state) = match (ga, gb) {
-            // Polytopes through the slice support directly: the PUMA cell's hot path.
             (Geometry::Vertices(va), Geometry::Vertices(vb)) => {
                 gjk::distance_from(va, vb, cfg, &warm, &toward)
+            }
+            (Geometry::Hull(ha), Geometry::Hull(hb)) => {
+                gjk::distance_from(&ha, &hb, cfg, &warm, &toward)
+            }
+            (Geometry::Hull(ha), Geometry::Vertices(vb)) => {
+                gjk::distance_from(&ha, vb, cfg, &warm, &toward)
+            }
+            (Geometry::Vertices(va), Geometry::Hull(hb)) => {
+                gjk::distance_from(va, &hb, cfg, &warm, &toward)
             }
             (ga, gb) => gjk::distance_from(&ga, &gb, cfg, &warm, &toward),
         };
