@@ -188,15 +188,21 @@ pub struct CoarseBound {
 ///
 /// When the axes meet (`|c2 − c1| = 0`) no direction is defined; the bound then falls back to
 /// `−(max reach 1 + max reach 2)`, still a valid (if useless) lower bound, so the pair is checked.
-#[inline]
+#[inline(always)]
 pub fn coarse_bound(m1: &Coarse, m2: &Coarse) -> CoarseBound {
     let (a0, a1) = m1.axis();
     let (b0, b1) = m2.axis();
     let sc = segment::closest_points(&a0, &a1, &b0, &b1);
     let dist = sc.distance_sq.sqrt();
     let bound = if dist > 0.0 {
-        let n = (sc.c2 - sc.c1) / dist;
-        dist - m1.reach(&n) - m2.reach(&n)
+        match (m1, m2) {
+            // Two spheres reach their radii in every direction: no direction to normalise.
+            (Coarse::Sphere(s1), Coarse::Sphere(s2)) => dist - s1.radius - s2.radius,
+            _ => {
+                let n = (sc.c2 - sc.c1) / dist;
+                dist - m1.reach(&n) - m2.reach(&n)
+            }
+        }
     } else {
         -(m1.max_reach() + m2.max_reach())
     };

@@ -45,7 +45,11 @@ pub struct SegmentClosest {
 /// Handles crossing, parallel (any `s` on the overlap is a minimum; the one returned is
 /// deterministic), and zero-length segments on either or both sides. No allocation, no
 /// branches that depend on anything but the input, no panics; NaN input yields NaN output.
-#[inline]
+///
+/// Always inlined: the coarse stage calls it 16 times a step, and out of line its ten-value
+/// result goes through memory and its degenerate-segment branches cannot fold with the
+/// caller's knowledge of which side is a sphere.
+#[inline(always)]
 pub fn closest_points(p0: &Vec3, p1: &Vec3, q0: &Vec3, q1: &Vec3) -> SegmentClosest {
     let d1 = p1 - p0;
     let d2 = q1 - q0;

@@ -242,53 +242,113 @@ pub fn mass_matrix(q: &[f64; DOF]) -> Matrix6<f64> {
 /// inertia: a few hundred flops, against [`mass_matrix`]'s six Newton–Euler passes (the
 /// reference it is tested against). The guard uses it every sample, on frames it already has.
 pub fn mass_matrix_from_frames(frames: &Frames) -> Matrix6<f64> {
-    let mut m = Matrix6::zeros();
+    let a = lower_mass_matrix(frames);
+    Matrix6::from_fn(|r, c| if r >= c { a[c][r] } else { a[r][c] })
+}
+
+/// The lower triangle of `M(q)` column by column (`a[col][row]`, `row ≥ col`; the rest is 0),
+/// which is all a Cholesky factorisation reads.
+///
+/// Every entry is formed by the same floating-point operations, in the same order, as the
+/// nalgebra expression this replaced (`r · diag(I) · rᵀ`, then per link
+/// `m_jk += m (J_v)_j·(J_v)_k + z_j·(I z_k)`), so `M` is the same to the bit; what goes is the
+/// work on zeros: the 18 products by the off-diagonal zeros of `diag(I)`, the columns of
+/// joints beyond the link (computed as zeros, never read) and the mirrored half.
+#[inline]
+fn lower_mass_matrix(frames: &Frames) -> [[f64; DOF]; DOF] {
+    let mut a = [[0.0; DOF]; DOF];
     let z: [Vec3; DOF] = std::array::from_fn(|j| frames.z(j));
+    let mut lin = [Vec3::zeros(); DOF];
+    let mut ang = [Vec3::zeros(); DOF];
     for link in 0..DOF {
         // Link `link` is carried by frame `link + 1` and moved by joints 0..=link.
         let (r, o) = (&frames.rot[link + 1], &frames.origin[link + 1]);
         let c = r * Vec3::from(COM[link]) + o;
-        let inertia = r * Mat3::from_diagonal(&Vec3::from(INERTIA[link])) * r.transpose();
-        let lin: [Vec3; DOF] = std::array::from_fn(|j| {
-            if j <= link {
-                z[j].cross(&(c - frames.origin[j]))
-            } else {
-                Vec3::zeros()
-            }
-        });
-        let ang: [Vec3; DOF] = std::array::from_fn(|j| {
-            if j <= link {
-                inertia * z[j]
-            } else {
-                Vec3::zeros()
-            }
-        });
+        let d = INERTIA[link];
+        // Column k of r·diag(I) is I_k times column k of r: the two zero terms nalgebra added
+        // to each product can only change the sign of a zero, never a nonzero value.
+        let rd = Mat3::from_columns(&[r.column(0) * d[0], r.column(1) * d[1], r.column(2) * d[2]]);
+        let inertia = rd * r.transpose();
+        for j in 0..=link {
+            lin[j] = z[j].cross(&(c - frames.origin[j]));
+            ang[j] = inertia * z[j];
+        }
         for j in 0..=link {
             for k in j..=link {
-                m[(j, k)] += MASS[link] * lin[j].dot(&lin[k]) + z[j].dot(&ang[k]);
+                a[j][k] += MASS[link] * lin[j].dot(&lin[k]) + z[j].dot(&ang[k]);
             }
         }
     }
-    for j in 0..DOF {
-        m[(j, j)] += motor_inertia(j);
-        for k in 0..j {
-            m[(j, k)] = m[(k, j)];
-        }
+    for (j, col) in a.iter_mut().enumerate() {
+        col[j] += motor_inertia(j);
     }
-    m
+    a
 }
 
 /// `wᵀ M⁻¹ w` for a joint-space vector `w` and the arm at `frames`. With `w = Jᵀ n`, `J` a
 /// point's Jacobian and `n` a unit direction, it is the inverse of the arm's effective mass at
 /// that point along `n` (the operational-space inertia, Khatib 1987): how fast a unit force
 /// there accelerates the point along `n`.
+///
+/// The Cholesky factorisation and the two triangular solves run in place on the stack, in the
+/// order of operations of nalgebra's `Cholesky::new` and `solve` (which the tests check to the
+/// bit), without building the full matrix or copying it.
 pub fn inverse_effective_mass(frames: &Frames, w: &Vector6<f64>) -> f64 {
+    let mut a = lower_mass_matrix(frames);
     // M is positive definite (the reflected motor inertias alone make it so); if rounding ever
     // says otherwise, report the point as infinitely mobile, the conservative answer.
-    match mass_matrix_from_frames(frames).cholesky() {
-        Some(c) => w.dot(&c.solve(w)).max(0.0),
-        None => f64::INFINITY,
+    if !cholesky_in_place(&mut a) {
+        return f64::INFINITY;
     }
+    let mut x: [f64; DOF] = (*w).into();
+    // L y = w.
+    for i in 0..DOF {
+        let coeff = x[i] / a[i][i];
+        x[i] = coeff;
+        for k in i + 1..DOF {
+            x[k] += -coeff * a[i][k];
+        }
+    }
+    // Lᵀ x = y.
+    for i in (0..DOF).rev() {
+        let mut dot = 0.0;
+        for k in i + 1..DOF {
+            dot += a[i][k] * x[k];
+        }
+        x[i] = (x[i] - dot) / a[i][i];
+    }
+    let mut wx = 0.0;
+    for k in 0..DOF {
+        wx += w[k] * x[k];
+    }
+    wx.max(0.0)
+}
+
+/// Cholesky factor `L` (`M = L Lᵀ`) over the lower triangle of `a` (`a[col][row]`), as
+/// nalgebra's `Cholesky::new` computes it (left-looking, column by column); false where a pivot
+/// is zero, negative or NaN.
+#[inline]
+fn cholesky_in_place(a: &mut [[f64; DOF]; DOF]) -> bool {
+    for j in 0..DOF {
+        for k in 0..j {
+            let factor = -a[k][j];
+            let col_k = a[k];
+            for (y, x) in a[j][j..].iter_mut().zip(&col_k[j..]) {
+                *y += factor * x;
+            }
+        }
+        let diag = a[j][j];
+        // nalgebra's two tests: a zero pivot, and one `try_sqrt` refuses (negative or NaN).
+        if diag == 0.0 || diag.is_nan() || diag < 0.0 {
+            return false;
+        }
+        let denom = diag.sqrt();
+        a[j][j] = denom;
+        for y in &mut a[j][j + 1..] {
+            *y /= denom;
+        }
+    }
+    true
 }
 
 /// Coriolis and centripetal torque `C(q, q̇) q̇`, without gravity or friction (toolbox `coriolis`
@@ -358,5 +418,107 @@ pub fn forward_dynamics(
         Ok(ddq.into())
     } else {
         Err(NotPositiveDefinite)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::puma560::{Q_MAX, Q_MIN};
+
+    /// The nalgebra formulation [`lower_mass_matrix`] and [`inverse_effective_mass`] replaced,
+    /// kept as the reference they must match to the bit.
+    fn reference_mass_matrix(frames: &Frames) -> Matrix6<f64> {
+        let mut m = Matrix6::zeros();
+        let z: [Vec3; DOF] = std::array::from_fn(|j| frames.z(j));
+        for link in 0..DOF {
+            let (r, o) = (&frames.rot[link + 1], &frames.origin[link + 1]);
+            let c = r * Vec3::from(COM[link]) + o;
+            let inertia = r * Mat3::from_diagonal(&Vec3::from(INERTIA[link])) * r.transpose();
+            let lin: [Vec3; DOF] = std::array::from_fn(|j| {
+                if j <= link {
+                    z[j].cross(&(c - frames.origin[j]))
+                } else {
+                    Vec3::zeros()
+                }
+            });
+            let ang: [Vec3; DOF] = std::array::from_fn(|j| {
+                if j <= link {
+                    inertia * z[j]
+                } else {
+                    Vec3::zeros()
+                }
+            });
+            for j in 0..=link {
+                for k in j..=link {
+                    m[(j, k)] += MASS[link] * lin[j].dot(&lin[k]) + z[j].dot(&ang[k]);
+                }
+            }
+        }
+        for j in 0..DOF {
+            m[(j, j)] += motor_inertia(j);
+            for k in 0..j {
+                m[(j, k)] = m[(k, j)];
+            }
+        }
+        m
+    }
+
+    fn reference_inverse_effective_mass(frames: &Frames, w: &Vector6<f64>) -> f64 {
+        match reference_mass_matrix(frames).cholesky() {
+            Some(c) => w.dot(&c.solve(w)).max(0.0),
+            None => f64::INFINITY,
+        }
+    }
+
+    /// A deterministic uniform sequence in [0, 1) (64-bit LCG, top 53 bits).
+    fn uniform(state: &mut u64) -> f64 {
+        *state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (*state >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    #[test]
+    fn stack_cholesky_matches_nalgebra_to_the_bit() {
+        let mut s = 12u64;
+        let bases = [
+            BasePose::ARM1,
+            BasePose::ARM2,
+            BasePose::new(0.3, -0.2, 0.1, 2.5),
+        ];
+        let mut poses: Vec<[f64; DOF]> = vec![[0.0; DOF], [std::f64::consts::FRAC_PI_2; DOF]];
+        for _ in 0..2000 {
+            poses.push(std::array::from_fn(|i| {
+                Q_MIN[i] + (Q_MAX[i] - Q_MIN[i]) * uniform(&mut s)
+            }));
+        }
+        for (n, q) in poses.iter().enumerate() {
+            let frames = crate::robot::puma560::frames(&bases[n % bases.len()], q);
+            let m = mass_matrix_from_frames(&frames);
+            let r = reference_mass_matrix(&frames);
+            for (a, b) in m.iter().zip(r.iter()) {
+                assert_eq!(a.to_bits(), b.to_bits(), "M at {q:?}: {m} vs {r}");
+            }
+            let w = Vector6::from_fn(|_, _| 4.0 * uniform(&mut s) - 2.0);
+            for w in [w, Vector6::zeros(), Vector6::x()] {
+                let fast = inverse_effective_mass(&frames, &w);
+                let slow = reference_inverse_effective_mass(&frames, &w);
+                assert_eq!(
+                    fast.to_bits(),
+                    slow.to_bits(),
+                    "{q:?} {w}: {fast} vs {slow}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_non_finite_mass_matrix_reports_infinite_mobility() {
+        let mut frames = crate::robot::puma560::frames(&BasePose::ARM1, &[0.3; DOF]);
+        frames.origin[6].x = f64::NAN;
+        let w = Vector6::repeat(1.0);
+        assert_eq!(inverse_effective_mass(&frames, &w), f64::INFINITY);
+        assert_eq!(reference_inverse_effective_mass(&frames, &w), f64::INFINITY);
     }
 }

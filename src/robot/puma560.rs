@@ -187,22 +187,37 @@ const ALPHA_SIN_COS: [(f64, f64); DOF] = [
 ];
 
 /// Forward kinematics of every frame, in the world, for an arm standing at `base`.
+///
+/// The six joints are unrolled (one instance of [`dh_step`] per row) so that each row's
+/// constants reach the optimiser: the products by a twist's `±1` or `1` and by `d = 0` that
+/// IEEE arithmetic allows folding go, everything else is the same expression, so the frames are
+/// the same to the bit as with the row loop (a unit test keeps that loop as the reference).
 pub fn forward_kinematics(base: &BasePose, q: &[f64; DOF], out: &mut Frames) {
     let mut r = base.rotation();
     let mut o = base.origin();
     out.rot[0] = r;
     out.origin[0] = o;
-    for (i, row) in DH.iter().enumerate() {
-        let (st, ct) = (q[i] + row.offset).sin_cos();
-        let (sa, ca) = ALPHA_SIN_COS[i];
-        // Rz(θ) Tz(d) Tx(a) Rx(α) as one homogeneous transform.
-        let local = Mat3::new(ct, -st * ca, st * sa, st, ct * ca, -ct * sa, 0.0, sa, ca);
-        let t = Vec3::new(row.a * ct, row.a * st, row.d);
-        o += r * t;
-        r *= local;
-        out.rot[i + 1] = r;
-        out.origin[i + 1] = o;
-    }
+    dh_step::<0>(q, &mut r, &mut o, out);
+    dh_step::<1>(q, &mut r, &mut o, out);
+    dh_step::<2>(q, &mut r, &mut o, out);
+    dh_step::<3>(q, &mut r, &mut o, out);
+    dh_step::<4>(q, &mut r, &mut o, out);
+    dh_step::<5>(q, &mut r, &mut o, out);
+}
+
+/// Frame `I + 1` from frame `I` (`r`, `o`, updated in place): `Rz(θ) Tz(d) Tx(a) Rx(α)` of
+/// row `I` as one homogeneous transform.
+#[inline(always)]
+fn dh_step<const I: usize>(q: &[f64; DOF], r: &mut Mat3, o: &mut Vec3, out: &mut Frames) {
+    let row = DH[I];
+    let (st, ct) = (q[I] + row.offset).sin_cos();
+    let (sa, ca) = ALPHA_SIN_COS[I];
+    let local = Mat3::new(ct, -st * ca, st * sa, st, ct * ca, -ct * sa, 0.0, sa, ca);
+    let t = Vec3::new(row.a * ct, row.a * st, row.d);
+    *o += *r * t;
+    *r *= local;
+    out.rot[I + 1] = *r;
+    out.origin[I + 1] = *o;
 }
 
 /// Convenience wrapper returning fresh [`Frames`].
@@ -247,6 +262,65 @@ mod tests {
         for (row, &(sa, ca)) in DH.iter().zip(&ALPHA_SIN_COS) {
             let (s, c) = row.alpha.sin_cos();
             assert_eq!((s.to_bits(), c.to_bits()), (sa.to_bits(), ca.to_bits()));
+        }
+    }
+
+    /// The row loop [`forward_kinematics`] unrolled.
+    fn reference_forward_kinematics(base: &BasePose, q: &[f64; DOF], out: &mut Frames) {
+        let mut r = base.rotation();
+        let mut o = base.origin();
+        out.rot[0] = r;
+        out.origin[0] = o;
+        for (i, row) in DH.iter().enumerate() {
+            let (st, ct) = (q[i] + row.offset).sin_cos();
+            let (sa, ca) = row.alpha.sin_cos();
+            let local = Mat3::new(ct, -st * ca, st * sa, st, ct * ca, -ct * sa, 0.0, sa, ca);
+            let t = Vec3::new(row.a * ct, row.a * st, row.d);
+            o += r * t;
+            r *= local;
+            out.rot[i + 1] = r;
+            out.origin[i + 1] = o;
+        }
+    }
+
+    #[test]
+    fn unrolled_kinematics_match_the_row_loop_to_the_bit() {
+        let mut s = 7u64;
+        let mut next = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let bases = [
+            BasePose::ARM1,
+            BasePose::ARM2,
+            BasePose::new(-0.4, 0.2, 0.05, -1.2),
+        ];
+        let mut poses = vec![
+            poses::QZ,
+            poses::QR,
+            poses::QS,
+            poses::QN,
+            [-0.0; DOF],
+            [std::f64::consts::PI; DOF],
+        ];
+        for _ in 0..5000 {
+            let q: [f64; DOF] = std::array::from_fn(|i| Q_MIN[i] + (Q_MAX[i] - Q_MIN[i]) * next());
+            poses.push(q);
+        }
+        let (mut fast, mut slow) = (Frames::default(), Frames::default());
+        for (n, q) in poses.iter().enumerate() {
+            let base = &bases[n % bases.len()];
+            forward_kinematics(base, q, &mut fast);
+            reference_forward_kinematics(base, q, &mut slow);
+            for i in 0..=DOF {
+                let a = fast.rot[i].iter().chain(fast.origin[i].iter());
+                let b = slow.rot[i].iter().chain(slow.origin[i].iter());
+                for (x, y) in a.zip(b) {
+                    assert_eq!(x.to_bits(), y.to_bits(), "frame {i} at {q:?}");
+                }
+            }
         }
     }
 
