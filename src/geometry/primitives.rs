@@ -193,23 +193,31 @@ pub fn coarse_bound(m1: &Coarse, m2: &Coarse) -> CoarseBound {
     let (a0, a1) = m1.axis();
     let (b0, b1) = m2.axis();
     let sc = segment::closest_points(&a0, &a1, &b0, &b1);
-    let dist = sc.distance_sq.sqrt();
-    let bound = if dist > 0.0 {
+    CoarseBound {
+        bound: bound_from_axes(m1, m2, &(sc.c2 - sc.c1), sc.distance_sq),
+        c1: sc.c1,
+        c2: sc.c2,
+    }
+}
+
+/// The second half of [`coarse_bound`], for callers that batch the closest points of many
+/// pairs first: the bound from the vector `toward = c2 − c1` between the axes' closest points
+/// and its squared length (the `distance_sq` of [`segment::closest_points`]). The same
+/// operations as [`coarse_bound`], so the same bits.
+#[inline(always)]
+pub fn bound_from_axes(m1: &Coarse, m2: &Coarse, toward: &Vec3, distance_sq: f64) -> f64 {
+    let dist = distance_sq.sqrt();
+    if dist > 0.0 {
         match (m1, m2) {
             // Two spheres reach their radii in every direction: no direction to normalise.
             (Coarse::Sphere(s1), Coarse::Sphere(s2)) => dist - s1.radius - s2.radius,
             _ => {
-                let n = (sc.c2 - sc.c1) / dist;
+                let n = toward / dist;
                 dist - m1.reach(&n) - m2.reach(&n)
             }
         }
     } else {
         -(m1.max_reach() + m2.max_reach())
-    };
-    CoarseBound {
-        bound,
-        c1: sc.c1,
-        c2: sc.c2,
     }
 }
 

@@ -145,13 +145,39 @@ pub fn coarse_stage(model: &Model, data: &mut Data, mode: DistanceMode) {
         data.fresh[arm].fill(false);
     }
     // Both modes keep the axis-to-axis direction as GJK's start, so both run the same query on
-    // every pair.
-    for (k, p) in model.pairs().iter().enumerate() {
-        let (a, b) = (side(p.side1), side(p.side2));
-        let cb = coarse_bound(&data.coarse[a.0][a.1], &data.coarse[b.0][b.1]);
-        data.toward[k] = cb.c2 - cb.c1;
+    // every pair. The bounds are `coarse_bound`'s operations in two passes over a chunk of
+    // pairs (closest points, then square root, direction and reaches): each pass's iterations
+    // are short and independent, so the core overlaps the divisions and square roots of
+    // several pairs instead of waiting on one pair's chain; all-pairs mode skips the second.
+    const CHUNK: usize = 16;
+    let pairs = model.pairs();
+    let mut distance_sq = [0.0; CHUNK];
+    for start in (0..pairs.len()).step_by(CHUNK) {
+        let chunk = &pairs[start..pairs.len().min(start + CHUNK)];
+        for ((p, toward), dsq) in chunk
+            .iter()
+            .zip(&mut data.toward[start..])
+            .zip(&mut distance_sq)
+        {
+            let (a, b) = (side(p.side1), side(p.side2));
+            let (a0, a1) = data.coarse[a.0][a.1].axis();
+            let (b0, b1) = data.coarse[b.0][b.1].axis();
+            let sc = crate::geometry::segment::closest_points(&a0, &a1, &b0, &b1);
+            *toward = sc.c2 - sc.c1;
+            *dsq = sc.distance_sq;
+        }
         if mode == DistanceMode::Hierarchical {
-            data.order[k] = (cb.bound - PRUNE_MARGIN, k as u32);
+            for (i, (p, dsq)) in chunk.iter().zip(&distance_sq).enumerate() {
+                let k = start + i;
+                let (a, b) = (side(p.side1), side(p.side2));
+                let bound = crate::geometry::primitives::bound_from_axes(
+                    &data.coarse[a.0][a.1],
+                    &data.coarse[b.0][b.1],
+                    &data.toward[k],
+                    *dsq,
+                );
+                data.order[k] = (bound - PRUNE_MARGIN, k as u32);
+            }
         }
     }
 }
