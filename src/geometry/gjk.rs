@@ -411,8 +411,13 @@ impl Simplex {
     /// Append unless the same Minkowski point is already present (a repeat adds nothing and
     /// would make the simplex exactly degenerate).
     pub(super) fn push_unique(&mut self, x: Vertex) -> bool {
-        if self.len >= 4 || self.v[..self.len].iter().any(|v| v.w == x.w) {
+        if self.len >= 4 {
             return false;
+        }
+        for v in &self.v[..self.len] {
+            if v.w == x.w {
+                return false;
+            }
         }
         self.v[self.len] = x;
         self.lambda[self.len] = 0.0;
@@ -421,6 +426,7 @@ impl Simplex {
     }
 
     /// Replace by the subset and weights chosen by the sub-algorithm.
+    #[inline]
     fn reduce_to(&mut self, r: &Reduced) {
         // Keeping every vertex in place (the common case while the simplex grows) needs no
         // reordering at all.
@@ -428,12 +434,13 @@ impl Simplex {
             self.lambda[..r.len].copy_from_slice(&r.lam[..r.len]);
             return;
         }
-        let mut v = [self.v[0]; 4];
-        for (i, (slot, &j)) in v.iter_mut().zip(&r.idx).take(r.len).enumerate() {
-            *slot = self.v[j];
+        // Whole fixed-size copies: a slice copy of run-time length is a `memcpy` call, which
+        // cost more than the copy itself.
+        let old = self.v;
+        for (i, &j) in r.idx.iter().enumerate().take(r.len) {
+            self.v[i] = old[j];
             self.lambda[i] = r.lam[i];
         }
-        self.v[..r.len].copy_from_slice(&v[..r.len]);
         self.len = r.len;
     }
 

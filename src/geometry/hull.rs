@@ -3,8 +3,9 @@
 //!
 //! On a convex polytope a vertex that does not maximise `v·d` always has a hull neighbour with
 //! a larger product, so steepest ascent along hull edges ends at a maximiser. From a start
-//! vertex picked among a few precomputed extreme vertices, a 256-vertex hull is usually
-//! climbed in a handful of steps of ~6 neighbours each, instead of 256 products: the lever
+//! vertex precomputed for the query direction's cell of a cube map (384 directions), a
+//! 256-vertex hull is usually climbed in a step or two of ~6 neighbours each, instead of 256
+//! products: the lever
 //! for GJK past a few dozen vertices (below that, the brute-force scan of `[Vec3]` is as fast).
 //!
 //! The adjacency comes from an incremental convex hull built once, at construction, in
@@ -22,33 +23,64 @@ use super::horizon;
 use super::support_map::SupportMap;
 use crate::Vec3;
 
-/// Start directions: the 6 axes and 8 diagonals. The climb starts at the precomputed extreme
-/// vertex of whichever is closest to the query direction.
-const STARTS: [[f64; 3]; 14] = [
-    [1.0, 0.0, 0.0],
-    [-1.0, 0.0, 0.0],
-    [0.0, 1.0, 0.0],
-    [0.0, -1.0, 0.0],
-    [0.0, 0.0, 1.0],
-    [0.0, 0.0, -1.0],
-    [1.0, 1.0, 1.0],
-    [1.0, 1.0, -1.0],
-    [1.0, -1.0, 1.0],
-    [1.0, -1.0, -1.0],
-    [-1.0, 1.0, 1.0],
-    [-1.0, 1.0, -1.0],
-    [-1.0, -1.0, 1.0],
-    [-1.0, -1.0, -1.0],
-];
+/// Cells per edge of each cube face of the start table: `6·GRID²` directions.
+///
+/// A cell spans at most ~14° of directions, so for hulls of a few hundred vertices its
+/// precomputed extreme vertex is usually the maximiser itself or one step from it, and a
+/// climb costs one look-up and a neighbourhood or two of products. At 8 the table is 1.5 kB.
+const GRID: usize = 8;
+const CELLS: usize = 6 * GRID * GRID;
 
-/// The hull's edge graph (compressed rows) and the start table, independent of the frame.
+/// The cell of the start table's cube map that `d` points into: the face of `d`'s largest
+/// component (by sign), then the other two components over it, each `[-1, 1]` cut into
+/// [`GRID`] intervals.
+///
+/// Always in range: the float-to-int casts saturate, so a zero, infinite or NaN `d` lands
+/// on some cell (the climb from there still ends at a maximiser for any finite `d`).
+#[inline]
+fn start_cell(d: &Vec3) -> usize {
+    let (ax, ay, az) = (d.x.abs(), d.y.abs(), d.z.abs());
+    let (face, m, u, v) = if ax >= ay && ax >= az {
+        (usize::from(d.x < 0.0), ax, d.y, d.z)
+    } else if ay >= az {
+        (2 + usize::from(d.y < 0.0), ay, d.z, d.x)
+    } else {
+        (4 + usize::from(d.z < 0.0), az, d.x, d.y)
+    };
+    let half = 0.5 * GRID as f64 / m;
+    let cell = |t: f64| (((t * half) + 0.5 * GRID as f64) as usize).min(GRID - 1);
+    (face * GRID + cell(u)) * GRID + cell(v)
+}
+
+/// The direction through the centre of cell `c` of the start table (inverse of
+/// [`start_cell`] up to the cell's extent).
+fn cell_direction(c: usize) -> Vec3 {
+    let (face, i, j) = (c / (GRID * GRID), (c / GRID) % GRID, c % GRID);
+    let centre = |k: usize| (k as f64 + 0.5) * 2.0 / GRID as f64 - 1.0;
+    let (u, v) = (centre(i), centre(j));
+    let s = if face % 2 == 0 { 1.0 } else { -1.0 };
+    match face / 2 {
+        0 => Vec3::new(s, u, v),
+        1 => Vec3::new(v, s, u),
+        _ => Vec3::new(u, v, s),
+    }
+}
+
+/// The hull's edge graph and the start table, independent of the frame.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HullTopology {
-    /// `neighbours[first[i]..first[i + 1]]` are the hull neighbours of vertex `i`.
-    first: Vec<u32>,
-    neighbours: Vec<u32>,
-    /// Vertex to start from for each of [`STARTS`], in the construction frame.
-    start: [u32; 14],
+    /// The edge graph as rows: the row of vertex `i`, at some offset `o`, is its degree
+    /// `rows[o]` followed by one `(neighbour, offset of the neighbour's row)` pair per hull
+    /// neighbour, ascending by neighbour.
+    ///
+    /// Carrying the neighbour's row offset along means a step of the climb needs no look-up of
+    /// where the next row starts: the climb is bound by memory latency once the hulls do not
+    /// all fit in cache, and that look-up was one more dependent load per step.
+    rows: Vec<u32>,
+    /// `(vertex, offset of its row)` to start from for each cell of [`start_cell`], in the
+    /// construction frame: the first maximiser of the cell's centre direction among the hull
+    /// vertices.
+    start: Vec<[u32; 2]>,
     /// Vertices (construction order) that lie inside the hull, never returned by the climb.
     interior: usize,
 }
@@ -85,28 +117,43 @@ impl HullTopology {
         if faces.len() * 3 != e * 2 || v_used + faces.len() != e + 2 {
             return None;
         }
-        let mut first = vec![0u32; n + 1];
+        let mut degree = vec![0usize; n];
         for &(a, _) in &edges {
-            first[a as usize + 1] += 1;
+            degree[a as usize] += 1;
         }
-        for i in 0..n {
-            first[i + 1] += first[i];
+        let mut offset = vec![0u32; n];
+        let mut total = 0usize;
+        for (o, d) in offset.iter_mut().zip(&degree) {
+            *o = u32::try_from(total).ok()?;
+            total += 1 + 2 * d;
         }
-        let neighbours = edges.iter().map(|&(_, b)| b).collect();
-        let mut start = [0u32; 14];
-        for (s, d) in start.iter_mut().zip(STARTS) {
-            let d = Vec3::from(d);
+        u32::try_from(total).ok()?;
+        let mut rows = vec![0u32; total];
+        for (&o, &d) in offset.iter().zip(&degree) {
+            rows[o as usize] = d as u32;
+        }
+        // Edges are sorted, so each row fills in ascending neighbour order.
+        let mut filled = vec![0usize; n];
+        for &(a, b) in &edges {
+            let (a, b) = (a as usize, b as usize);
+            let at = offset[a] as usize + 1 + 2 * filled[a];
+            rows[at] = b as u32;
+            rows[at + 1] = offset[b];
+            filled[a] += 1;
+        }
+        let mut start = vec![[0u32; 2]; CELLS];
+        for (c, s) in start.iter_mut().enumerate() {
+            let d = cell_direction(c);
             let mut best = (f64::NEG_INFINITY, 0u32);
             for (i, v) in vertices.iter().enumerate() {
                 if used[i] && v.dot(&d) > best.0 {
                     best = (v.dot(&d), i as u32);
                 }
             }
-            *s = best.1;
+            *s = [best.1, offset[best.1 as usize]];
         }
         Some(Self {
-            first,
-            neighbours,
+            rows,
             start,
             interior: n - v_used,
         })
@@ -122,36 +169,31 @@ impl HullTopology {
     /// construction frame as `rotᵀ dir`).
     #[inline]
     fn climb(&self, vertices: &[Vec3], dir: &Vec3, local_dir: &Vec3) -> usize {
-        let mut s = 0;
-        let mut sd = f64::NEG_INFINITY;
-        for (k, d) in STARTS.iter().enumerate() {
-            let p = local_dir.x * d[0] + local_dir.y * d[1] + local_dir.z * d[2];
-            if p > sd {
-                sd = p;
-                s = k;
-            }
-        }
-        self.climb_from(vertices, dir, self.start[s] as usize)
+        // In range: `start` has CELLS entries and `start_cell` is below CELLS.
+        let [v, row] = self.start[start_cell(local_dir)];
+        self.climb_from(vertices, dir, v as usize, row as usize)
     }
 
-    /// Steepest ascent from vertex `cur` (which must be a hull vertex).
+    /// Steepest ascent from hull vertex `cur`, whose row starts at `row`.
     #[inline]
-    fn climb_from(&self, vertices: &[Vec3], dir: &Vec3, mut cur: usize) -> usize {
+    fn climb_from(&self, vertices: &[Vec3], dir: &Vec3, mut cur: usize, mut row: usize) -> usize {
         let mut cur_dot = vertices[cur].dot(dir);
         loop {
-            let mut next = cur;
-            let (lo, hi) = (self.first[cur] as usize, self.first[cur + 1] as usize);
-            for &nb in &self.neighbours[lo..hi] {
-                let d = vertices[nb as usize].dot(dir);
+            let (mut next, mut next_row) = (cur, row);
+            let degree = self.rows[row] as usize;
+            for nb in self.rows[row + 1..row + 1 + 2 * degree].chunks_exact(2) {
+                let d = vertices[nb[0] as usize].dot(dir);
                 if d > cur_dot {
                     cur_dot = d;
-                    next = nb as usize;
+                    next = nb[0] as usize;
+                    next_row = nb[1] as usize;
                 }
             }
             if next == cur {
                 return cur;
             }
             cur = next;
+            row = next_row;
         }
     }
 }

@@ -26,6 +26,7 @@ impl Reduced {
 
     /// Keep whichever of `self` and `other` is closer to the origin (first on ties, for
     /// determinism).
+    #[inline]
     fn closer(self, other: Self) -> Self {
         if other.v.norm_squared() < self.v.norm_squared() {
             other

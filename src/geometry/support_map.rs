@@ -43,78 +43,69 @@ impl SupportMap for [Vec3] {
     }
 }
 
+/// Vertices per block of [`argmax_dot`]: the guard's boxes are one block.
+const BLOCK: usize = 8;
+
 /// Index of the first vertex with the largest `v·dir`, `None` for an empty slice.
 ///
 /// NaN products never win, except that a NaN at index 0 keeps index 0 (the first vertex is
-/// taken before any comparison). Past 16 vertices four running maxima over interleaved
-/// vertices break the compare-and-select dependency chain that otherwise serialises the
-/// loop; merging them by value, then lowest index, gives exactly the sequential answer.
+/// taken before any comparison).
 ///
-/// The short loop stays inline in the GJK loop (the guard's 8-vertex boxes); the lanes live in
-/// a separate function so that their size does not stop that inlining.
+/// A running compare-and-select over the vertices is one long dependency chain. Instead, per
+/// block of [`BLOCK`] vertices: the products into a small array (independent of each other),
+/// their maximum over four interleaved accumulators, and only if it beats the best so far the
+/// first index attaining it, from a bit mask. The maximum ignores NaN as the sequential loop
+/// does (`d > m` is false for NaN), blocks are taken in order and must beat the best strictly,
+/// and within a block the lowest index attaining the maximum wins: exactly the index of the
+/// sequential first-maximum scan. The products are `x·dx + y·dy + z·dz` in nalgebra's order,
+/// so they are the same bits as `v.dot(dir)`.
 #[inline(always)]
 fn argmax_dot(v: &[Vec3], dir: &Vec3) -> Option<usize> {
     let first = v.first()?;
     let d0 = first.dot(dir);
-    if v.len() < 16 || d0.is_nan() {
-        let (mut best, mut best_dot) = (0, d0);
-        for (i, p) in v[1..].iter().enumerate() {
+    if d0.is_nan() {
+        // Nothing compares greater than a NaN best: the sequential scan keeps index 0.
+        return Some(0);
+    }
+    let (mut best, mut best_dot) = (0, d0);
+    if v.len() <= BLOCK {
+        // Up to one block (the guard's boxes) a plain running maximum measured faster than
+        // both the block's bookkeeping and two interleaved maxima.
+        for (i, p) in v.iter().enumerate().skip(1) {
             let d = p.dot(dir);
             if d > best_dot {
                 best_dot = d;
-                best = i + 1;
+                best = i;
             }
         }
         return Some(best);
     }
-    Some(argmax_dot_lanes(v, dir, d0))
-}
-
-/// [`argmax_dot`] for 16 or more vertices, `d0 = v[0]·dir` not NaN.
-#[inline(never)]
-fn argmax_dot_lanes(v: &[Vec3], dir: &Vec3, d0: f64) -> usize {
-    // Lane k holds the first maximum over indices ≡ k (mod 4); lane 0 starts with vertex 0
-    // as the sequential loop does, the others start empty: value −∞ with index k. An empty
-    // lane never wins the merge: it could only tie at −∞ with lane 0 still at index 0, and k
-    // is not below 0. So no index needs to mark "empty".
-    let mut bi = [0, 1, 2, 3];
-    let mut bd = [d0, f64::NEG_INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
-    let mut i = 1;
-    while i < 4 {
-        let d = v[i].dot(dir);
-        if d > bd[i] {
-            bd[i] = d;
-            bi[i] = i;
+    let (dx, dy, dz) = (dir.x, dir.y, dir.z);
+    for (c, chunk) in v.chunks(BLOCK).enumerate() {
+        // Padding with −∞ never wins: the best is at least −∞ already and must be beaten.
+        let mut d = [f64::NEG_INFINITY; BLOCK];
+        for (slot, p) in d.iter_mut().zip(chunk) {
+            *slot = p.x * dx + p.y * dy + p.z * dz;
         }
-        i += 1;
-    }
-    let chunks = v.len() / 4;
-    for c in 1..chunks {
-        let base = 4 * c;
-        for k in 0..4 {
-            let d = v[base + k].dot(dir);
-            if d > bd[k] {
-                bd[k] = d;
-                bi[k] = base + k;
+        let mut m = [f64::NEG_INFINITY; 4];
+        for (k, &x) in d.iter().enumerate() {
+            let j = k % 4;
+            m[j] = if x > m[j] { x } else { m[j] };
+        }
+        let m01 = if m[1] > m[0] { m[1] } else { m[0] };
+        let m23 = if m[3] > m[2] { m[3] } else { m[2] };
+        let mb = if m23 > m01 { m23 } else { m01 };
+        if mb > best_dot {
+            let mut mask = 0u32;
+            for (k, &x) in d.iter().enumerate() {
+                mask |= u32::from(x == mb) << k;
             }
+            // mb is one of the block's products, so the mask is not empty.
+            best = c * BLOCK + mask.trailing_zeros() as usize;
+            best_dot = mb;
         }
     }
-    for (j, p) in v.iter().enumerate().skip(4 * chunks) {
-        let d = p.dot(dir);
-        let k = j % 4;
-        if d > bd[k] {
-            bd[k] = d;
-            bi[k] = j;
-        }
-    }
-    let (mut best, mut best_dot) = (bi[0], bd[0]);
-    for k in 1..4 {
-        if bd[k] > best_dot || (bd[k] == best_dot && bi[k] < best) {
-            best = bi[k];
-            best_dot = bd[k];
-        }
-    }
-    best
+    Some(best)
 }
 
 impl<const N: usize> SupportMap for [Vec3; N] {
@@ -127,5 +118,59 @@ impl<const N: usize> SupportMap for [Vec3; N] {
     #[inline]
     fn vertex(&self, index: usize) -> Option<Vec3> {
         self.get(index).copied()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The sequential first-maximum scan the blocked one must reproduce.
+    fn reference(v: &[Vec3], dir: &Vec3) -> Option<usize> {
+        let mut best = (0, v.first()?.dot(dir));
+        for (i, p) in v.iter().enumerate().skip(1) {
+            if p.dot(dir) > best.1 {
+                best = (i, p.dot(dir));
+            }
+        }
+        Some(best.0)
+    }
+
+    #[test]
+    fn blocked_argmax_is_the_sequential_first_maximum() {
+        let mut s = 99u64;
+        let mut next = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            s >> 33
+        };
+        // Few distinct values, so ties are frequent; some NaN, infinite and signed zeros.
+        let values = [
+            -1.0,
+            0.0,
+            -0.0,
+            1.0,
+            2.0,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        for n in 0..40 {
+            for _ in 0..300 {
+                let v: Vec<Vec3> = (0..n)
+                    .map(|_| {
+                        let mut c = || values[(next() % 8) as usize];
+                        Vec3::new(c(), c(), c())
+                    })
+                    .collect();
+                let dir = Vec3::new(
+                    [1.0, 0.0, -1.0][(next() % 3) as usize],
+                    [1.0, 0.5, 0.0][(next() % 3) as usize],
+                    [0.25, 0.0, -2.0][(next() % 3) as usize],
+                );
+                assert_eq!(argmax_dot(&v, &dir), reference(&v, &dir), "{v:?} {dir:?}");
+            }
+        }
     }
 }
