@@ -73,6 +73,7 @@ pub(super) fn closest_of<const ANCHORED: bool>(w: &[Vec3; 4], len: usize) -> Red
 const FLAT_REL: f64 = 1e-13;
 
 /// Segment `w[i] w[j]`.
+#[inline]
 fn s1d<const ANCHORED: bool>(w: &[Vec3; 4], i: usize, j: usize) -> Reduced {
     let t = w[j] - w[i];
     let tt = t.norm_squared();
@@ -106,6 +107,7 @@ fn s1d<const ANCHORED: bool>(w: &[Vec3; 4], i: usize, j: usize) -> Reduced {
 }
 
 /// Triangle `w[i] w[j] w[k]`.
+#[inline]
 fn s2d<const ANCHORED: bool>(w: &[Vec3; 4], i: usize, j: usize, k: usize) -> Reduced {
     let e1 = w[j] - w[i];
     let e2 = w[k] - w[i];
