@@ -379,7 +379,7 @@ impl Vertex {
     }
 }
 
-#[inline]
+#[inline(always)]
 pub(super) fn support_k<A: SupportMap + ?Sized, B: SupportMap + ?Sized>(
     a: &A,
     b: &B,
