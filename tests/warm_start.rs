@@ -1,5 +1,5 @@
-//! The guard's warm starts (each pair's GJK query continued from the last sample's simplex, the
-//! pairs visited from the last sample's order) save work and change nothing a user reads: on
+//! The guard's warm starts (each pair's GJK query continued from the last sample's simplex) save
+//! work and change nothing a user reads: on
 //! runs of ≥ 10⁴ consecutive 1 kHz samples, a workspace that keeps them and one cleared before
 //! every sample (a cold start) report the same distance to 1e-12 m, the same closest pair and
 //! contact flag, and the same torques to rounding — and the warm one does measurably less work.

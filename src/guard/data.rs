@@ -1,6 +1,7 @@
 //! The per-instance workspace: everything the step writes. Allocated once from a [`Model`];
 //! the step reuses it in place.
 
+use super::distance::Entry;
 use super::impedance::ImpedanceState;
 use super::model::{Kinematics, Model, Owner};
 use super::wrench::Loads;
@@ -37,12 +38,10 @@ pub struct Data {
     pub(crate) primitive_pose: [Vec<Pose>; 3],
     /// Whether `vertices[owner][body]` and `primitive_pose` are for the current configuration.
     pub(crate) fresh: [Vec<bool>; 3],
-    /// The coarse stage's output, `order[k] = (lower bound of pair k, k)`.
-    pub(crate) order: Vec<(f64, u32)>,
-    /// The fine stage's visiting order: the pairs sorted by bound, starting from the last
-    /// sample's order (`rank`), which is nearly sorted at a control rate.
-    pub(crate) sorted: Vec<(f64, u32)>,
-    pub(crate) rank: Vec<u32>,
+    /// Each body's bounding sphere (centre, radius) around its world-frame coarse model.
+    pub(crate) spheres: [Vec<(Vec3, f64)>; 3],
+    /// The search's queue: one entry per pair, the coarse stage's sphere bounds first.
+    pub(crate) heap: Vec<Entry>,
     /// Per pair, where its last GJK query ended: the next one starts there.
     pub(crate) warm: Vec<WarmStart>,
     /// Per pair, the vector between the closest points of the two principal axes: where GJK
@@ -92,9 +91,8 @@ impl Data {
             vertices: sizes.map(|s| s.iter().map(|&n| vec![Vec3::zeros(); n]).collect()),
             primitive_pose: owners.map(|o| vec![Pose::IDENTITY; model.body_count(o)]),
             fresh: owners.map(|o| vec![false; model.body_count(o)]),
-            order: vec![(0.0, 0); model.pair_count()],
-            sorted: vec![(0.0, 0); model.pair_count()],
-            rank: (0..model.pair_count() as u32).collect(),
+            spheres: owners.map(|o| vec![(Vec3::zeros(), 0.0); model.body_count(o)]),
+            heap: vec![Entry::default(); model.pair_count()],
             warm: vec![WarmStart::default(); model.pair_count()],
             toward: vec![Vec3::zeros(); model.pair_count()],
             pair_distance: vec![f64::INFINITY; model.pair_count()],

@@ -1,14 +1,14 @@
 //! The exact two-stage distance between the arms (`docs/method.md` §3–§4).
 //!
-//! Stage 1 bounds every link pair's distance from below with the coarse models
-//! ([`coarse_bound`]); stage 2 runs GJK on pairs in increasing order of bound and stops as soon
-//! as the next bound is not below the best exact distance found. Since no pair whose bound is at
-//! least the best can beat it, the answer is the all-pairs minimum. Ties between pairs break
+//! Stage 1 bounds every link pair's distance from below with the coarse models: first with the
+//! bodies' bounding spheres, then, for the pairs the search reaches, with the elliptic
+//! cylinders ([`coarse_bound`]); stage 2 runs GJK on pairs in increasing order of bound and
+//! stops as soon as the next bound is not below the best exact distance found. Since no pair
+//! whose bound is at least the best can beat it, the answer is the all-pairs minimum. Ties between pairs break
 //! towards the lower pair index in both modes, so both give the same witness points.
 
 use super::data::{Data, Geometry};
 use super::model::{DistanceMode, Kinematics, Model, Owner, Pair};
-use super::warm;
 use crate::geometry::gjk;
 use crate::geometry::primitives::coarse_bound;
 use crate::robot::puma560::forward_kinematics;
@@ -149,8 +149,9 @@ pub fn pairs_within<'a>(
 }
 
 /// Stage 1 for the frames in `data.frames`: world-frame coarse models and, in
-/// [`DistanceMode::Hierarchical`], every pair's lower bound (visited in increasing order by
-/// [`fine_stage`]).
+/// [`DistanceMode::Hierarchical`], every pair's bounding-sphere lower bound ([`fine_stage`]
+/// refines it to the elliptic-cylinder bound for the pairs its search reaches, and visits them
+/// in increasing order of bound).
 ///
 /// Public so benchmarks can time the paper's "coarse link search" on its own; [`fine_stage`]
 /// must follow before anything reads the world-frame vertices.
@@ -162,41 +163,69 @@ pub fn coarse_stage(model: &Model, data: &mut Data, mode: DistanceMode) {
         }
         data.fresh[arm].fill(false);
     }
-    // Both modes keep the axis-to-axis direction as GJK's start, so both run the same query on
-    // every pair. The bounds are `coarse_bound`'s operations in two passes over a chunk of
-    // pairs (closest points, then square root, direction and reaches): each pass's iterations
-    // are short and independent, so the core overlaps the divisions and square roots of
-    // several pairs instead of waiting on one pair's chain; all-pairs mode skips the second.
-    const CHUNK: usize = 16;
-    let pairs = model.pairs();
-    let mut distance_sq = [0.0; CHUNK];
-    for start in (0..pairs.len()).step_by(CHUNK) {
-        let chunk = &pairs[start..pairs.len().min(start + CHUNK)];
-        for ((p, toward), dsq) in chunk
-            .iter()
-            .zip(&mut data.toward[start..])
-            .zip(&mut distance_sq)
-        {
-            let (a, b) = (side(p.side1), side(p.side2));
-            let (a0, a1) = data.coarse[a.0][a.1].axis();
-            let (b0, b1) = data.coarse[b.0][b.1].axis();
-            let sc = crate::geometry::segment::closest_points(&a0, &a1, &b0, &b1);
-            *toward = sc.c2 - sc.c1;
-            *dsq = sc.distance_sq;
-        }
-        if mode == DistanceMode::Hierarchical {
-            for (i, (p, dsq)) in chunk.iter().zip(&distance_sq).enumerate() {
-                let k = start + i;
-                let (a, b) = (side(p.side1), side(p.side2));
-                let bound = crate::geometry::primitives::bound_from_axes(
-                    &data.coarse[a.0][a.1],
-                    &data.coarse[b.0][b.1],
-                    &data.toward[k],
-                    *dsq,
-                );
-                data.order[k] = (bound - PRUNE_MARGIN, k as u32);
+    if mode == DistanceMode::Hierarchical {
+        // Every pair's cheapest lower bound: the bodies' bounding spheres (each coarse model
+        // lies within half its axis's length plus its largest reach of the axis's midpoint).
+        // The elliptic-cylinder bound is computed by the search for the few pairs it visits.
+        for (o, spheres) in data.spheres.iter_mut().enumerate() {
+            for (sphere, c) in spheres.iter_mut().zip(&data.coarse[o]) {
+                let (p0, p1) = c.axis();
+                *sphere = ((p0 + p1) * 0.5, (p1 - p0).norm() * 0.5 + c.max_reach());
             }
         }
+        for (k, (p, e)) in model.pairs().iter().zip(&mut data.heap).enumerate() {
+            let (a, b) = (side(p.side1), side(p.side2));
+            let ((ca, ra), (cb, rb)) = (data.spheres[a.0][a.1], data.spheres[b.0][b.1]);
+            *e = Entry {
+                key: (cb - ca).norm() - ra - rb - PRUNE_MARGIN,
+                pair: k as u32,
+                refined: false,
+            };
+        }
+        return;
+    }
+    // All-pairs mode keeps the axis-to-axis direction as GJK's start (as the search does for
+    // the pairs it visits), so both run the same query on every pair.
+    for (p, toward) in model.pairs().iter().zip(&mut data.toward) {
+        let (a, b) = (side(p.side1), side(p.side2));
+        let (a0, a1) = data.coarse[a.0][a.1].axis();
+        let (b0, b1) = data.coarse[b.0][b.1].axis();
+        let sc = crate::geometry::segment::closest_points(&a0, &a1, &b0, &b1);
+        *toward = sc.c2 - sc.c1;
+    }
+}
+
+/// An entry of the search's queue: a pair's lower bound, its index, and whether the bound is
+/// already the elliptic-cylinder one (else the bounding spheres').
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Entry {
+    key: f64,
+    pair: u32,
+    refined: bool,
+}
+
+/// The queue's total order: by bound, then pair index.
+#[inline]
+fn before(a: &Entry, b: &Entry) -> bool {
+    a.key.total_cmp(&b.key).then(a.pair.cmp(&b.pair)).is_lt()
+}
+
+/// Restores the min-heap order below `i` in `h`.
+fn sift_down(h: &mut [Entry], mut i: usize) {
+    loop {
+        let (l, r) = (2 * i + 1, 2 * i + 2);
+        let mut m = i;
+        if l < h.len() && before(&h[l], &h[m]) {
+            m = l;
+        }
+        if r < h.len() && before(&h[r], &h[m]) {
+            m = r;
+        }
+        if m == i {
+            return;
+        }
+        h.swap(i, m);
+        i = m;
     }
 }
 
@@ -235,30 +264,74 @@ pub fn fine_stage_with(
             }
         }
         DistanceMode::Hierarchical => {
-            // The last sample's order, re-sorted on this sample's bounds (`order[k]` holds pair
-            // k's): nearly sorted already, so this costs about one pass.
-            for (s, &k) in data.sorted.iter_mut().zip(&data.rank) {
-                *s = (data.order.get(k as usize).map_or(f64::INFINITY, |o| o.0), k);
+            // The pair of least sphere bound first, exactly: its distance d says which pairs
+            // can matter at all (bound < d + reach, as the best only falls). Those few go into
+            // a heap of lower bounds, taken best first and refined lazily: a pair comes off with
+            // its spheres' bound, gets its elliptic-cylinder bound (the larger of the two is
+            // still a bound) and goes back; a pair that comes off refined has the least bound
+            // of all and gets GJK. The search ends at the first bound not below the best
+            // distance plus the reach: no pair left can be within reach of the minimum. So a
+            // cell's hundreds of pairs cost a sphere test each, and the near ones the rest.
+            let heap = &mut data.heap;
+            let Some(first) = heap
+                .iter()
+                .copied()
+                .reduce(|m, e| if before(&e, &m) { e } else { m })
+            else {
+                return best.finish(model, data);
+            };
+            let k = first.pair as usize;
+            if let Some(p) = model.pairs().get(k) {
+                let (a, b) = (side(p.side1), side(p.side2));
+                let cb = coarse_bound(&data.coarse[a.0][a.1], &data.coarse[b.0][b.1]);
+                data.toward[k] = cb.c2 - cb.c1;
+                best.consider(model, data, k, warm);
             }
-            warm::sort_by_bound(&mut data.sorted);
-            for (r, s) in data.rank.iter_mut().zip(&data.sorted) {
-                *r = s.1;
+            let cut = best.distance + reach;
+            let heap = &mut data.heap;
+            let mut len = 0;
+            for i in 0..heap.len() {
+                let e = heap[i];
+                // A NaN bound never ends the search, so it is kept.
+                if (e.key < cut || e.key.is_nan()) && e.pair != first.pair {
+                    heap[len] = e;
+                    len += 1;
+                }
             }
-            for idx in 0..n {
-                let Some(&(bound, k)) = data.sorted.get(idx) else {
-                    break;
-                };
-                if bound >= best.distance + reach {
+            for i in (0..len / 2).rev() {
+                sift_down(&mut heap[..len], i);
+            }
+            while len > 0 {
+                let top = data.heap[0];
+                if top.key >= best.distance + reach {
                     break;
                 }
+                let k = top.pair as usize;
+                if !top.refined {
+                    let Some(p) = model.pairs().get(k) else {
+                        break;
+                    };
+                    let (a, b) = (side(p.side1), side(p.side2));
+                    let cb = coarse_bound(&data.coarse[a.0][a.1], &data.coarse[b.0][b.1]);
+                    data.toward[k] = cb.c2 - cb.c1;
+                    data.heap[0] = Entry {
+                        key: (cb.bound - PRUNE_MARGIN).max(top.key),
+                        refined: true,
+                        ..top
+                    };
+                    sift_down(&mut data.heap[..len], 0);
+                    continue;
+                }
+                len -= 1;
+                data.heap.swap(0, len);
+                sift_down(&mut data.heap[..len], 0);
                 // In contact (best distance 0) a pair can only win the tie-break, which needs
                 // a lower index, or be in contact too, which needs a bound below 0: the step
                 // shares the force among every touching pair, so both modes must find them all.
-                if best.distance == 0.0 && best.pair.is_some_and(|b| k as usize > b) && bound >= 0.0
-                {
+                if best.distance == 0.0 && best.pair.is_some_and(|b| k > b) && top.key >= 0.0 {
                     continue;
                 }
-                best.consider(model, data, k as usize, warm);
+                best.consider(model, data, k, warm);
             }
         }
     }

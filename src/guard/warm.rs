@@ -1,13 +1,16 @@
 //! What the guard carries from one sample to the next to do less work, never to answer
-//! differently: each pair's GJK end state (its next query starts there) and the order in which
-//! the last sample's fine stage visited the pairs (the next sort starts from it).
+//! differently: each pair's GJK end state, where its next query starts.
 //!
 //! At 1 kHz consecutive samples are nearly the same configuration, so the last simplex usually
-//! passes GJK's optimality test at once, and the pairs' bound order changes by a swap or two. A
-//! cleared state is a cold start; the distance, the pair and the torques do not depend on it
-//! beyond GJK's tolerance, and since a warm start changes the last bits, a saved FMU state
-//! carries the GJK part ([`encode`], [`decode`]) so that a restore replays a run bit for bit.
-//! The pair order needs no saving: the sorted order is unique (bound, then pair index).
+//! passes GJK's optimality test at once. A cleared state is a cold start; the distance, the pair
+//! and the torques do not depend on it beyond rounding, and since a warm start changes the last
+//! bits, a saved FMU state carries it ([`encode`], [`decode`]) so that a restore replays a run
+//! bit for bit.
+//!
+//! The last sample's pair order is not kept: the search takes pairs best first from a heap of
+//! bounds built in linear time, so a start from the last order would save nothing measurable,
+//! while the full re-sort it needed on a configuration far from the last one (a cell's 256
+//! pairs out of order) was a third of the step.
 
 use crate::geometry::gjk::WarmStart;
 use crate::geometry::support_map::NOT_A_VERTEX;
@@ -64,29 +67,6 @@ pub fn decode(b: &[u8]) -> Option<WarmStart> {
     Some(w)
 }
 
-/// Sorts `entries` by (bound, pair index) — a total order, so the result is unique whatever the
-/// starting order — in time linear in the entries plus their displacement: the last sample's
-/// order is nearly this sample's. Past a budget of moves (a configuration far from the last
-/// one) it finishes with the library's unstable sort, which allocates nothing.
-pub fn sort_by_bound(entries: &mut [(f64, u32)]) {
-    let less = |a: &(f64, u32), b: &(f64, u32)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).is_lt();
-    let mut budget = 4 * entries.len() + 16;
-    for i in 1..entries.len() {
-        let x = entries[i];
-        let mut j = i;
-        while j > 0 && less(&x, &entries[j - 1]) {
-            entries[j] = entries[j - 1];
-            j -= 1;
-            budget = budget.saturating_sub(1);
-        }
-        entries[j] = x;
-        if budget == 0 {
-            entries.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            return;
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -112,38 +92,5 @@ mod tests {
         nan[33..41].copy_from_slice(&f64::NAN.to_le_bytes());
         assert_eq!(decode(&nan), None);
         assert_eq!(decode(&b[1..]), None);
-    }
-
-    #[test]
-    fn the_sort_is_the_total_order_from_any_start() {
-        // A deterministic scramble of bounds with ties (equal bounds order by pair index).
-        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            seed
-        };
-        for n in [0usize, 1, 2, 16, 61, 256] {
-            let bounds: Vec<f64> = (0..n).map(|_| (next() % 17) as f64 * 0.01 - 0.05).collect();
-            let mut want: Vec<(f64, u32)> = bounds
-                .iter()
-                .enumerate()
-                .map(|(k, &b)| (b, k as u32))
-                .collect();
-            want.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            // From the sorted order, from a reversed one (the budget runs out), and from the
-            // sorted order with a few neighbours swapped (the warm case).
-            let mut starts = vec![want.clone(), want.iter().rev().copied().collect()];
-            let mut near = want.clone();
-            for i in (1..n).step_by(7) {
-                near.swap(i - 1, i);
-            }
-            starts.push(near);
-            for mut s in starts {
-                sort_by_bound(&mut s);
-                assert_eq!(s, want, "n = {n}");
-            }
-        }
     }
 }

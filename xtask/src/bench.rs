@@ -479,8 +479,8 @@ fn report(
         "`guard::step_into` on runs of consecutive 1 kHz samples: scenario A's sweep at 1 ms \
          (10 001 samples, joint 1 at 15°/s, through contact and out) and random walks (ten walks \
          of 1000 samples from random starts, every joint's speed drifting within ±60°/s, the walk \
-         of `tests/warm_start.rs`). *Warm*: the workspace keeps each pair's GJK end state and \
-         the last pair order (what a control loop gets); *cold*: its warm starts are cleared \
+         of `tests/warm_start.rs`). *Warm*: the workspace keeps each pair's GJK end state \
+         (what a control loop gets); *cold*: its warm starts are cleared \
          before every sample. Each call timed on its own, warm and cold passes interleaved \
          (the test suite checks that both report the same distance to 1e-12 m, the same pair \
          and the same torques to rounding).\n"
