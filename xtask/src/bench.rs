@@ -26,7 +26,7 @@ const PAPER: [(&str, Option<f64>, Option<f64>); 5] = [
 
 /// The stages before issue 12's work (BENCHMARKS.md at a6840f9, this machine, load 1.0):
 /// (criterion id under `step_<set>/`, random, scenario A), ns.
-const BEFORE_12: [(&str, &str, f64, f64); 6] = [
+const BEFORE_12: [(&str, &str, f64, f64); 8] = [
     ("forward kinematics, both arms", "fk", 447.0, 176.0),
     (
         "coarse stage (hierarchical)",
@@ -39,6 +39,18 @@ const BEFORE_12: [(&str, &str, f64, f64); 6] = [
         "polytope/hierarchical",
         1190.0,
         2060.0,
+    ),
+    (
+        "coarse stage (all-pairs)",
+        "coarse/all_pairs",
+        1080.0,
+        924.0,
+    ),
+    (
+        "FK + both stages in one call (hierarchical)",
+        "distance/hierarchical",
+        2920.0,
+        3140.0,
     ),
     ("Jacobians", "jacobian", 90.0, 104.0),
     (
@@ -349,11 +361,14 @@ fn report(
         w,
         "Paper: Pentium 100 MHz, ms. Ours: default PUMA model (8-vertex boxes), µs. \"Link \
          search\" is forward kinematics of both arms plus the coarse stage (world-frame coarse \
-         models and the 16 lower bounds; the polytope stage then picks pairs in bound order, \
-         one at a time, until the next bound cannot beat the best distance); in all-pairs mode the coarse stage only moves the \
-         coarse models (kept for the contact fallback). Stages are timed on their own (the \
-         coarse and polytope stages over pre-staged workspaces, 32 at a time); \"total\" is \
-         `guard::step` itself.\n"
+         models and the 16 bounding-sphere lower bounds; the polytope stage then takes pairs \
+         best first, refining a pair's bound to the elliptic-cylinder one when it comes up, \
+         until the next bound cannot beat the best distance plus the blend's reach); in \
+         all-pairs mode the coarse stage moves the coarse models and finds the axis-to-axis \
+         directions GJK starts from. Stages are timed on their own (the coarse and polytope \
+         stages over pre-staged workspaces, 32 at a time, cold: these benches and the random \
+         configurations have no temporal coherence); \"total\" is `guard::step` itself, whose \
+         warm starts on random configurations come from an unrelated configuration.\n"
     );
     for set in ["random", "scenario_a"] {
         let s = |id: &str| r.median(&format!("step_{set}/{id}"));
@@ -521,7 +536,10 @@ fn report(
     let _ = writeln!(
         w,
         "The Table 2 stages now against the same benches before the speed work (commit a6840f9's \
-         report on this machine, load 1.0; typed in from that report, not re-run).\n"
+         report on this machine, load 1.0; typed in from that report, not re-run). The \
+         hierarchical coarse stage was then the 16 elliptic-cylinder bounds and is now the 16 \
+         bounding-sphere bounds; the elliptic-cylinder bounds of the pairs the search reaches \
+         moved into the polytope stage, so compare FK + both stages as one call.\n"
     );
     let _ = writeln!(
         w,
