@@ -402,15 +402,7 @@ fn cells(c: &mut Criterion) {
         let base = common::cell_model(name);
         let models: Vec<Model> = MODES
             .iter()
-            .map(|&(mode, _)| {
-                let path = format!("{}/cells/{name}.toml", env!("CARGO_MANIFEST_DIR"));
-                let spec = dual_arm_guard::cell::load(std::path::Path::new(&path)).unwrap();
-                let cfg = GuardConfig {
-                    mode,
-                    ..Model::cell_config(&spec)
-                };
-                Model::from_cell_with(&spec, cfg, [base.base_pose(0), base.base_pose(1)]).unwrap()
-            })
+            .map(|&(mode, _)| cell_model_in(name, mode))
             .collect();
         let mut rng = common::Rng(0xCE11);
         let configs: Vec<(Vec<f64>, Vec<f64>)> = (0..1000)
@@ -539,6 +531,7 @@ fn random_walk(model: &Model, seed: u64) -> Vec<[Vec<f64>; 4]> {
     out
 }
 
+/// The shipped cell `name` with its own guard settings but distance mode `mode`.
 fn cell_model_in(name: &str, mode: DistanceMode) -> Model {
     let base = common::cell_model(name);
     let path = format!("{}/cells/{name}.toml", env!("CARGO_MANIFEST_DIR"));

@@ -109,9 +109,7 @@ pub fn distance_within(
     mode: DistanceMode,
     reach: f64,
 ) -> Separation {
-    kinematics(model, data, q1, q2);
-    coarse_stage(model, data, mode);
-    fine_stage(model, data, mode, reach)
+    search(model, data, [q1, q2], mode, reach, false)
 }
 
 /// [`distance_within`] starting each pair's GJK query from the workspace's warm start (see
@@ -126,9 +124,21 @@ pub fn distance_within_warm(
     mode: DistanceMode,
     reach: f64,
 ) -> Separation {
+    search(model, data, [q1, q2], mode, reach, true)
+}
+
+/// Both arms' kinematics and the two stages, with the warm starts or without.
+fn search(
+    model: &Model,
+    data: &mut Data,
+    [q1, q2]: [&[f64]; 2],
+    mode: DistanceMode,
+    reach: f64,
+    warm: bool,
+) -> Separation {
     kinematics(model, data, q1, q2);
     coarse_stage(model, data, mode);
-    fine_stage_with(model, data, mode, reach, true)
+    fine_stage_with(model, data, mode, reach, warm)
 }
 
 /// After [`distance_within`] with `reach` and minimum distance `nearest`: in pair-index order
