@@ -665,8 +665,9 @@ enum DagStatus dag_guard_new_from_cell(const char *path, struct DagGuard **out);
 void dag_guard_free(struct DagGuard *guard);
 
 /**
- * Clears the state the guard keeps between steps (the `f''` filter), as after creation. Use
- * it when the control loop restarts or after a pause longer than a few samples.
+ * Clears the state the guard keeps between steps (the `f''` filter and the GJK warm starts), as
+ * after creation. Use it when the control loop restarts or after a pause longer than a few
+ * samples.
  *
  * # Safety
  * `guard` is NULL or a live handle not in use by another thread.
@@ -701,7 +702,8 @@ enum DagStatus dag_guard_step(struct DagGuard *guard,
 /**
  * The minimum distance between the arms at joint angles `q1`, `q2` (`DAG_DOF` doubles each,
  * rad), found with `mode` (a `DAG_MODE_*` value, independent of the configured one). Writes
- * `*out`. The guard's impedance state is not touched, so this can be called between steps.
+ * `*out`. The guard's impedance state and warm starts are not touched, so this can be called
+ * between steps without changing the next one.
  *
  * Never allocates. `DAG_INVALID_ARGUMENT` for an unknown mode; `DAG_WRONG_LENGTH` on a cell
  * whose arms do not both have `DAG_DOF` joints (use `dag_guard_distance_n`).
@@ -770,8 +772,8 @@ enum DagStatus dag_guard_step_n(struct DagGuard *guard,
 /**
  * The minimum distance at joint values `q1` (`q1_len` doubles, arm 1's joint count) and `q2`
  * (`q2_len`, arm 2's), found with `mode` (a `DAG_MODE_*` value), with the closest bodies
- * named: `dag_guard_distance` for any guard. Writes `*out`. The guard's impedance state is
- * not touched.
+ * named: `dag_guard_distance` for any guard. Writes `*out`. The guard's impedance state and
+ * warm starts are not touched.
  *
  * Never allocates. `DAG_WRONG_LENGTH` for a length other than the joint count,
  * `DAG_NON_FINITE` for NaN or infinity, `DAG_INVALID_ARGUMENT` for an unknown mode or joint
