@@ -88,6 +88,8 @@ pub fn run(args: &[String]) -> Result<(), String> {
     let home = target.join("criterion");
     let load_before = read_trim("/proc/loadavg");
     if !report_only {
+        // On a fresh machine: g++ and python3-venv for the coal peer, as for the tests.
+        crate::setup::system_packages()?;
         // coal's peer is its own step (it builds C++ against a wheel), not a criterion bench.
         crate::peer::run(&target, &home, quick)?;
         let benches: Vec<String> = bench_names(&root)?
