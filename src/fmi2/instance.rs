@@ -766,23 +766,11 @@ impl Instance {
                  {SERIAL_VERSION}"
             )));
         }
-        // The checksum ends the bytes whatever their length, so it is checked first: a corrupted
-        // byte anywhere, the warm starts' count included, reads as corruption.
         let least = serial_size(table, 0);
         if b.len() < least {
             return Err(Refusal::error(format!(
                 "{F}: size = {} but a serialized state of this FMU has at least {least} bytes",
                 b.len(),
-            )));
-        }
-        let short = || Refusal::error(format!("{F}: the serialized state is truncated"));
-        let (body, sum) = b
-            .split_at_checked(b.len() - CHECKSUM_LEN)
-            .ok_or_else(short)?;
-        let stored: [u8; CHECKSUM_LEN] = sum.try_into().map_err(|_| short())?;
-        if u64::from_le_bytes(stored) != fnv1a64(body) {
-            return Err(Refusal::error(format!(
-                "{F}: checksum mismatch: the serialized state was corrupted"
             )));
         }
         // The warm starts' count sits at a fixed offset; the rest of the size follows from it.
@@ -792,11 +780,30 @@ impl Instance {
             .and_then(|c| c.try_into().ok())
             .map_or(0, u32::from_le_bytes) as usize;
         let size = serial_size(table, count.min(MAX_SERIAL_PAIRS));
+        let short = || Refusal::error(format!("{F}: the serialized state is truncated"));
+        // The checksum ends the bytes whatever their length: a length that disagrees with the
+        // count is a truncated blob or a corrupted count, which only the checksum tells apart
+        // from a consistent blob of the wrong size.
+        let (body, sum) = b
+            .split_at_checked(b.len() - CHECKSUM_LEN)
+            .ok_or_else(short)?;
+        let stored: [u8; CHECKSUM_LEN] = sum.try_into().map_err(|_| short())?;
+        let intact = u64::from_le_bytes(stored) == fnv1a64(body);
         if count > MAX_SERIAL_PAIRS || b.len() != size {
             return Err(Refusal::error(format!(
                 "{F}: size = {} but a serialized state of this FMU with {count} pairs' warm \
-                 starts has {size} bytes",
+                 starts has {size} bytes{}",
                 b.len(),
+                if intact {
+                    ""
+                } else {
+                    " (checksum mismatch: the serialized state was truncated or corrupted)"
+                }
+            )));
+        }
+        if !intact {
+            return Err(Refusal::error(format!(
+                "{F}: checksum mismatch: the serialized state was corrupted"
             )));
         }
         let mut r = Reader(body.get(head_len..).ok_or_else(short)?);
