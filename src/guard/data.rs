@@ -44,6 +44,9 @@ pub struct Data {
     pub(crate) heap: Vec<Entry>,
     /// Per pair, where its last GJK query ended: the next one starts there.
     pub(crate) warm: Vec<WarmStart>,
+    /// This sample's new warm starts, for the pairs in `staged` (each at most once).
+    warm_next: Vec<WarmStart>,
+    staged: Vec<u32>,
     /// Per pair, the vector between the closest points of the two principal axes: where GJK
     /// starts (recomputed every sample, so not state).
     pub(crate) toward: Vec<Vec3>,
@@ -94,6 +97,8 @@ impl Data {
             spheres: owners.map(|o| vec![(Vec3::zeros(), 0.0); model.body_count(o)]),
             heap: vec![Entry::default(); model.pair_count()],
             warm: vec![WarmStart::default(); model.pair_count()],
+            warm_next: vec![WarmStart::default(); model.pair_count()],
+            staged: Vec::with_capacity(model.pair_count()),
             toward: vec![Vec3::zeros(); model.pair_count()],
             pair_distance: vec![f64::INFINITY; model.pair_count()],
             pair_points: vec![(Vec3::zeros(), Vec3::zeros()); model.pair_count()],
@@ -124,6 +129,36 @@ impl Data {
     /// to GJK's tolerance; bit for bit what a new workspace computes).
     pub fn clear_warm_starts(&mut self) {
         self.warm.fill(WarmStart::default());
+        self.staged.clear();
+    }
+
+    /// Stages pair `pair`'s new warm start (a search visits each pair once).
+    pub(crate) fn stage_warm_start(&mut self, pair: usize, w: WarmStart) {
+        if let Some(slot) = self.warm_next.get_mut(pair) {
+            *slot = w;
+            if self.staged.len() < self.staged.capacity() {
+                self.staged.push(pair as u32);
+            }
+        }
+    }
+
+    /// Keeps the warm starts the last search staged: called by a step that succeeded, so that
+    /// a refused sample leaves the workspace as it was.
+    pub(crate) fn commit_warm_starts(&mut self) {
+        for &k in &self.staged {
+            if let (Some(w), Some(n)) = (
+                self.warm.get_mut(k as usize),
+                self.warm_next.get(k as usize),
+            ) {
+                *w = *n;
+            }
+        }
+        self.staged.clear();
+    }
+
+    /// Drops what an earlier search staged and no step committed.
+    pub(crate) fn discard_staged_warm_starts(&mut self) {
+        self.staged.clear();
     }
 
     /// Each pair's GJK warm start (in [`Model::pairs`] order), to save with the impedance state.

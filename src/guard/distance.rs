@@ -113,7 +113,8 @@ pub fn distance_within(
 }
 
 /// [`distance_within`] starting each pair's GJK query from the workspace's warm start (see
-/// [`super::warm`]) and leaving the new ones: what the step runs. The same answer to rounding
+/// [`super::warm`]) and staging the new ones, which the step keeps when it succeeds: what
+/// the step runs. The same answer to rounding
 /// (the same pair, the distance to 1e-12 m); [`distance_within`] neither reads nor changes
 /// the warm starts, so a query between two steps does not change the second.
 pub fn distance_within_warm(
@@ -138,6 +139,7 @@ fn search(
 ) -> Separation {
     kinematics(model, data, q1, q2);
     coarse_stage(model, data, mode);
+    data.discard_staged_warm_starts();
     fine_stage_with(model, data, mode, reach, warm)
 }
 
@@ -426,13 +428,17 @@ impl Candidate {
             (ga, gb) => gjk::distance_from(&ga, &gb, cfg, &warm, &toward),
         };
         let warmed = warm.len > 0;
-        // A cold query leaves the warm starts as they were.
+        // A cold query leaves the warm starts as they were; a warm one stages its end state,
+        // which the step commits only when it succeeds (a refused sample changes nothing).
         if use_warm {
-            data.warm[pair] = if polytopes {
-                state.warm_start()
-            } else {
-                gjk::WarmStart::default()
-            };
+            data.stage_warm_start(
+                pair,
+                if polytopes {
+                    state.warm_start()
+                } else {
+                    gjk::WarmStart::default()
+                },
+            );
         }
         self.calls += 1;
         self.iterations = self.iterations.max(r.iterations);

@@ -279,6 +279,7 @@ pub fn step(
         return Err(Error::Overflow);
     }
     data.impedance = next;
+    data.commit_warm_starts();
     Ok(out)
 }
 
@@ -536,6 +537,7 @@ pub fn step_into(
         out.dtau2.copy_from_slice(dtau2);
     }
     data.impedance = next;
+    data.commit_warm_starts();
     Ok(out)
 }
 
