@@ -690,7 +690,9 @@ fn report(
          Bodies: mesh hulls (UR5, Panda), boxes, and cylinders with their exact support \
          (Baxter); coarse models fitted to every body. Random configurations of these arms \
          overlap often (the UR5s reach under their table): the contact column says how often. \
-         No targets yet (the performance issue sets them).\n"
+         Bodies of 48 vertices or more use hill-climbing support; warm starts come from an \
+         unrelated configuration here (see the coherence table for 1 kHz runs, warm and cold). \
+         The Panda pair's all-pairs / hierarchical ratio is one of the targets below.\n"
     );
     let _ = writeln!(
         w,
