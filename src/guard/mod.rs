@@ -205,37 +205,11 @@ pub fn step(
     let cfg = model.config();
     let sep = distance::distance_within_warm(model, data, &q1, &q2, cfg.mode, BLEND_REACH);
     // Per unit of F: the joint torques on each arm, ḋ, and the force's direction.
-    let (mut total, mut dir) = (0.0, Vec3::zeros());
-    let mut shares = Shares::default();
-    let Data {
-        pair_distance,
-        pair_points,
-        vertices,
-        near,
-        loads,
-        ..
-    } = &mut *data;
-    for l in loads.iter_mut() {
-        l.clear();
-    }
-    let mut add = |t: blend::Term| {
-        let p = model.pairs()[t.pair];
-        let f = t.n * t.weight;
-        loads[0].add(p.side1.1 as usize, &-f, &t.p1, t.sides & blend::SIDE1 != 0);
-        loads[1].add(p.side2.1 as usize, &f, &t.p2, t.sides & blend::SIDE2 != 0);
-        dir += t.n * t.share;
-        total += t.share;
-        shares.count(t.pair);
-    };
-    blend::for_each_term(
-        model,
-        pair_distance,
-        pair_points,
-        vertices,
-        near,
-        &sep,
-        &mut add,
-    );
+    let Gathered {
+        total,
+        dir,
+        blended,
+    } = gather(model, data, &sep);
     let (mut w1, mut w2) = (Vector6::zeros(), Vector6::zeros());
     let [f1, f2] = &data.frames;
     let [c1, c2] = &data.chain_frames;
@@ -244,7 +218,6 @@ pub fn step(
     let d_rate = if sep.collision { 0.0 } else { d_rate / total };
     w1 /= total;
     w2 /= total;
-    let blended = shares.pairs;
 
     let sample = impedance::Sample {
         d: sep.distance,
@@ -281,6 +254,56 @@ pub fn step(
     data.impedance = next;
     data.commit_warm_starts();
     Ok(out)
+}
+
+/// What [`gather`] sums over the force's terms besides the per-body wrenches.
+struct Gathered {
+    /// The normaliser: the sum of the terms' shares.
+    total: f64,
+    /// The share-weighted sum of the terms' directions.
+    dir: Vec3,
+    /// Distinct pairs among the terms.
+    blended: u32,
+}
+
+/// Adds every term of the force for separation `sep` to the arms' per-body wrenches in
+/// `data.loads` (side 1 pushed along `−n`, side 2 along `n`; an obstacle side, which does not
+/// move, takes nothing), for both kinds of cell.
+fn gather(model: &Model, data: &mut Data, sep: &Separation) -> Gathered {
+    let (mut total, mut dir) = (0.0, Vec3::zeros());
+    let mut shares = Shares::default();
+    let Data {
+        pair_distance,
+        pair_points,
+        vertices,
+        near,
+        loads,
+        ..
+    } = &mut *data;
+    for l in loads.iter_mut() {
+        l.clear();
+    }
+    let add = |t: blend::Term| {
+        let p = model.pairs()[t.pair];
+        let f = t.n * t.weight;
+        for ((owner, body), point, force, bit) in [
+            (p.side1, &t.p1, -f, blend::SIDE1),
+            (p.side2, &t.p2, f, blend::SIDE2),
+        ] {
+            if let Some(l) = loads.get_mut(owner.index()) {
+                l.add(body as usize, &force, point, t.sides & bit != 0);
+            }
+        }
+        dir += t.n * t.share;
+        total += t.share;
+        shares.count(t.pair);
+    };
+    blend::for_each_term(model, pair_distance, pair_points, vertices, near, sep, add);
+    Gathered {
+        total,
+        dir,
+        blended: shares.pairs,
+    }
 }
 
 /// Counts the distinct pairs among the terms (which come pair by pair).
@@ -440,46 +463,11 @@ pub fn step_into(
     let sep = distance::distance_within_warm(model, data, q1, q2, cfg.mode, BLEND_REACH);
     data.torque_per_force[0].fill(0.0);
     data.torque_per_force[1].fill(0.0);
-    let (mut total, mut dir) = (0.0, Vec3::zeros());
-    let mut shares = Shares::default();
-    {
-        let Data {
-            pair_distance,
-            pair_points,
-            vertices,
-            near,
-            loads,
-            ..
-        } = &mut *data;
-        for l in loads.iter_mut() {
-            l.clear();
-        }
-        let mut add = |t: blend::Term| {
-            let p = model.pairs()[t.pair];
-            let f = t.n * t.weight;
-            // An obstacle side (owner 2) does not move and takes no torque.
-            for ((owner, body), point, force, bit) in [
-                (p.side1, &t.p1, -f, blend::SIDE1),
-                (p.side2, &t.p2, f, blend::SIDE2),
-            ] {
-                if let Some(l) = loads.get_mut(owner.index()) {
-                    l.add(body as usize, &force, point, t.sides & bit != 0);
-                }
-            }
-            dir += t.n * t.share;
-            total += t.share;
-            shares.count(t.pair);
-        };
-        blend::for_each_term(
-            model,
-            pair_distance,
-            pair_points,
-            vertices,
-            near,
-            &sep,
-            &mut add,
-        );
-    }
+    let Gathered {
+        total,
+        dir,
+        blended,
+    } = gather(model, data, &sep);
     let mut d_rate = 0.0;
     for (arm, dq) in [dq1, dq2].into_iter().enumerate() {
         d_rate += data.loads[arm].apply(
@@ -497,7 +485,6 @@ pub fn step_into(
             *x /= total;
         }
     }
-    let blended = shares.pairs;
     let sample = impedance::Sample {
         d: sep.distance,
         d_rate,
