@@ -480,57 +480,6 @@ struct Run {
     samples: Vec<[Vec<f64>; 4]>,
 }
 
-/// A random walk at 1 kHz within `model`'s joint limits (±π where a joint has none), joint
-/// speeds up to 60°/s changing smoothly: ten walks of 1000 samples from random starts. The
-/// same walk as `tests/warm_start.rs`.
-fn random_walk(model: &Model, seed: u64) -> Vec<[Vec<f64>; 4]> {
-    let mut rng = common::Rng(seed);
-    let limits = |arm: usize| -> (Vec<f64>, Vec<f64>) {
-        match model.arm(arm).chain() {
-            Some(c) => (c.q_min.clone(), c.q_max.clone()),
-            None => (
-                dual_arm_guard::robot::puma560::Q_MIN.to_vec(),
-                dual_arm_guard::robot::puma560::Q_MAX.to_vec(),
-            ),
-        }
-    };
-    let lim = [limits(0), limits(1)];
-    let speed = 60.0 * common::DEG;
-    let mut out = Vec::with_capacity(10_000);
-    for _ in 0..10 {
-        let mut q: [Vec<f64>; 2] = [0, 1].map(|a| {
-            lim[a]
-                .0
-                .iter()
-                .zip(&lim[a].1)
-                .map(|(&l, &h)| {
-                    rng.range(l.max(-std::f64::consts::PI), h.min(std::f64::consts::PI))
-                })
-                .collect()
-        });
-        let mut dq: [Vec<f64>; 2] = [vec![0.0; q[0].len()], vec![0.0; q[1].len()]];
-        for _ in 0..1000 {
-            for a in 0..2 {
-                for j in 0..q[a].len() {
-                    let (l, h) = (
-                        lim[a].0[j].max(-std::f64::consts::PI),
-                        lim[a].1[j].min(std::f64::consts::PI),
-                    );
-                    let v = (dq[a][j] + rng.range(-0.05, 0.05) * speed).clamp(-speed, speed);
-                    let x = q[a][j] + v * DT;
-                    (q[a][j], dq[a][j]) = if x < l || x > h {
-                        (x.clamp(l, h), -v)
-                    } else {
-                        (x, v)
-                    };
-                }
-            }
-            out.push([q[0].clone(), dq[0].clone(), q[1].clone(), dq[1].clone()]);
-        }
-    }
-    out
-}
-
 /// The shipped cell `name` with its own guard settings but distance mode `mode`.
 fn cell_model_in(name: &str, mode: DistanceMode) -> Model {
     let base = common::cell_model(name);
@@ -566,14 +515,14 @@ fn coherence(_: &mut Criterion) {
         let m = model(mode);
         runs.push(Run {
             name: tag("puma_walk"),
-            samples: random_walk(&m, 12),
+            samples: common::random_walk(&m, 12),
             model: m,
         });
         for cell in common::CELLS {
             let m = cell_model_in(cell, mode);
             runs.push(Run {
                 name: tag(&format!("{cell}_walk")),
-                samples: random_walk(&m, 34),
+                samples: common::random_walk(&m, 34),
                 model: m,
             });
         }

@@ -6,9 +6,8 @@
 
 mod common;
 
-use common::{cell_config, cell_model, Rng, CELLS, DEG};
+use common::{cell_model, CELLS};
 use dual_arm_guard::guard::{self, Data, DistanceMode, GuardConfig, Model, Output};
-use dual_arm_guard::robot::puma560::{DOF, Q_MAX, Q_MIN};
 use dual_arm_guard::testkit::scenario_a;
 
 const DT: f64 = 1e-3;
@@ -127,83 +126,36 @@ fn scenario_a_sweep_at_1khz_warm_equals_cold() {
     }
 }
 
-/// A random walk within the joint limits at up to `speed` rad/s per joint, sampled at 1 kHz.
-fn walk(rng: &mut Rng, q: &mut [f64], dq: &mut [f64], lo: &[f64], hi: &[f64], speed: f64) {
-    for (((x, v), &l), &h) in q.iter_mut().zip(dq.iter_mut()).zip(lo).zip(hi) {
-        let (l, h) = (l.max(-std::f64::consts::PI), h.min(std::f64::consts::PI));
-        *v = (*v + rng.range(-0.05, 0.05) * speed).clamp(-speed, speed);
-        *x += *v * DT;
-        if *x < l || *x > h {
-            *v = -*v;
-            *x = x.clamp(l, h);
-        }
+/// Warm against cold over `model`'s random walks (`common::random_walk`).
+fn walks(model: &Model, seed: u64, what: &str) -> Tally {
+    let (mut warm, mut cold) = (Data::new(model), Data::new(model));
+    let mut tally = Tally::default();
+    for (k, [q1, dq1, q2, dq2]) in common::random_walk(model, seed).iter().enumerate() {
+        compare(
+            model,
+            &mut warm,
+            &mut cold,
+            [q1, dq1, q2, dq2],
+            what,
+            k,
+            &mut tally,
+        );
     }
+    tally
 }
 
 #[test]
 fn random_walk_of_the_puma_cell_warm_equals_cold() {
     for mode in [DistanceMode::Hierarchical, DistanceMode::AllPairs] {
-        let model = puma(mode);
-        let (mut warm, mut cold) = (Data::new(&model), Data::new(&model));
-        let mut rng = Rng(12);
-        let mut tally = Tally::default();
-        // Ten walks of 1000 samples from random starts: each a run the warm state follows.
-        for walk_no in 0..10 {
-            let (mut q1, mut q2) = (rng.config(), rng.config());
-            let (mut dq1, mut dq2) = ([0.0; DOF], [0.0; DOF]);
-            for k in 0..1000 {
-                walk(&mut rng, &mut q1, &mut dq1, &Q_MIN, &Q_MAX, 60.0 * DEG);
-                walk(&mut rng, &mut q2, &mut dq2, &Q_MIN, &Q_MAX, 60.0 * DEG);
-                let what = format!("PUMA walk {walk_no}, {mode:?}");
-                compare(
-                    &model,
-                    &mut warm,
-                    &mut cold,
-                    [&q1, &dq1, &q2, &dq2],
-                    &what,
-                    k,
-                    &mut tally,
-                );
-            }
-        }
-        finish(&format!("PUMA random walks, {mode:?}"), &tally, true);
+        let what = format!("PUMA random walks, {mode:?}");
+        finish(&what, &walks(&puma(mode), 12, &what), true);
     }
 }
 
 #[test]
 fn random_walks_of_the_urdf_cells_warm_equal_cold() {
     for name in CELLS {
-        let model = cell_model(name);
-        let (mut warm, mut cold) = (Data::new(&model), Data::new(&model));
-        let mut rng = Rng(34);
-        let mut tally = Tally::default();
-        let limits = |arm: usize| {
-            let c = model.arm(arm).chain().unwrap();
-            (c.q_min.clone(), c.q_max.clone())
-        };
-        let ((lo1, hi1), (lo2, hi2)) = (limits(0), limits(1));
-        for walk_no in 0..10 {
-            let (mut q1, mut q2) = (
-                cell_config(&model, 0, &mut rng),
-                cell_config(&model, 1, &mut rng),
-            );
-            let (mut dq1, mut dq2) = (vec![0.0; q1.len()], vec![0.0; q2.len()]);
-            for k in 0..1000 {
-                walk(&mut rng, &mut q1, &mut dq1, &lo1, &hi1, 60.0 * DEG);
-                walk(&mut rng, &mut q2, &mut dq2, &lo2, &hi2, 60.0 * DEG);
-                let what = format!("{name} walk {walk_no}");
-                compare(
-                    &model,
-                    &mut warm,
-                    &mut cold,
-                    [&q1, &dq1, &q2, &dq2],
-                    &what,
-                    k,
-                    &mut tally,
-                );
-            }
-        }
-        finish(name, &tally, name != "baxter");
+        finish(name, &walks(&cell_model(name), 34, name), name != "baxter");
     }
 }
 

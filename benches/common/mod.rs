@@ -28,7 +28,7 @@ pub fn criterion() -> criterion::Criterion {
 mod tests_common;
 // Each bench binary uses its own subset of them.
 #[allow(unused_imports)]
-pub use tests_common::{cell_config, cell_model, Rng, CELLS, DEG};
+pub use tests_common::{cell_config, cell_model, random_walk, Rng, CELLS, DEG};
 
 pub type Config = ([f64; DOF], [f64; DOF]);
 

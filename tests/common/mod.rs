@@ -149,3 +149,46 @@ pub fn cell_config(model: &dual_arm_guard::guard::Model, arm: usize, rng: &mut R
         })
         .collect()
 }
+
+/// Consecutive 1 kHz samples `[q1, dq1, q2, dq2]` of a random walk within `model`'s joint
+/// limits (±π where a joint has none): ten walks of 1000 samples from random starts, every
+/// joint's speed drifting within ±60°/s and reflected at the limits. The warm-start tests and
+/// the coherence bench run the same walks.
+pub fn random_walk(model: &dual_arm_guard::guard::Model, seed: u64) -> Vec<[Vec<f64>; 4]> {
+    const DT: f64 = 1e-3;
+    let mut rng = Rng(seed);
+    let limits = |arm: usize| -> Vec<(f64, f64)> {
+        let (lo, hi) = match model.arm(arm).chain() {
+            Some(c) => (c.q_min.clone(), c.q_max.clone()),
+            None => (Q_MIN.to_vec(), Q_MAX.to_vec()),
+        };
+        let pi = std::f64::consts::PI;
+        lo.iter()
+            .zip(&hi)
+            .map(|(&l, &h)| (l.max(-pi), h.min(pi)))
+            .collect()
+    };
+    let lim = [limits(0), limits(1)];
+    let speed = 60.0 * DEG;
+    let mut out = Vec::with_capacity(10_000);
+    for _ in 0..10 {
+        let mut q: [Vec<f64>; 2] =
+            [0, 1].map(|a| lim[a].iter().map(|&(l, h)| rng.range(l, h)).collect());
+        let mut dq: [Vec<f64>; 2] = [vec![0.0; q[0].len()], vec![0.0; q[1].len()]];
+        for _ in 0..1000 {
+            for a in 0..2 {
+                for (j, &(l, h)) in lim[a].iter().enumerate() {
+                    let v = (dq[a][j] + rng.range(-0.05, 0.05) * speed).clamp(-speed, speed);
+                    let x = q[a][j] + v * DT;
+                    (q[a][j], dq[a][j]) = if x < l || x > h {
+                        (x.clamp(l, h), -v)
+                    } else {
+                        (x, v)
+                    };
+                }
+            }
+            out.push([q[0].clone(), dq[0].clone(), q[1].clone(), dq[1].clone()]);
+        }
+    }
+    out
+}
