@@ -1,14 +1,18 @@
 //! The FMU's overhead: one sample through the FMI 2.0 C symbols (`fmi2SetReal` of the 24
 //! inputs, `fmi2DoStep`, `fmi2GetReal` of the 20 Real outputs) against `guard::step` on the
-//! same inputs, over scenario A's sweep.
+//! same inputs, over scenario A's sweep; and the same reading the 4 closest-pair slots too
+//! (their 92 Reals and 9 Integers) against `guard::step` + `closest_pairs(4)`.
 
 mod common;
 
 use common::scenario_a_configs;
 use criterion::{criterion_group, criterion_main, Criterion};
-use dual_arm_guard::fmi2::functions::{fmi2DoStep, fmi2FreeInstance, fmi2GetReal, fmi2SetReal};
+use dual_arm_guard::fmi2::functions::{
+    fmi2DoStep, fmi2FreeInstance, fmi2GetInteger, fmi2GetReal, fmi2SetReal,
+};
 use dual_arm_guard::fmi2::types::{fmi2Component, FMI2_FALSE};
-use dual_arm_guard::fmi2::variables::{Table, DEFAULT_CONFIG};
+use dual_arm_guard::fmi2::variables::{Kind, Table, DEFAULT_CONFIG};
+use dual_arm_guard::guard::pairs::closest_pairs;
 use dual_arm_guard::guard::{self, Data, Model};
 use dual_arm_guard::testkit::{Fmu, Sample};
 use std::hint::black_box;
@@ -59,7 +63,9 @@ fn fmu(c: &mut Criterion) {
             fmu.sample_into(k as f64 * H, H, &q, &mut y)
                 .unwrap_or_else(|e| panic!("sample {k}: {e}"));
             let o = guard::step(&model, &mut data, H, q[0], q[1], q[2], q[3]).unwrap();
-            let want = Sample::of_step(q, &o).real_outputs(&table).unwrap();
+            let want = Sample::of_step(q, &o)
+                .real_outputs_after(&table, &model, &mut data)
+                .unwrap();
             assert!(
                 y.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits()),
                 "sample {k}: the FMU's {y:?}, the Rust API's {want:?}"
@@ -110,6 +116,22 @@ fn fmu(c: &mut Criterion) {
     let rounds = 150;
     let mut diffs = Vec::with_capacity(rounds);
     let (mut rust_ns, mut fmu_ns) = (Vec::with_capacity(rounds), Vec::with_capacity(rounds));
+    let mut pair_diffs = Vec::with_capacity(rounds);
+    let (mut rust_pairs_ns, mut fmu_pairs_ns) =
+        (Vec::with_capacity(rounds), Vec::with_capacity(rounds));
+    let table = Table::puma();
+    let (pair_vr, pair_int_vr): (Vec<u32>, Vec<u32>) = {
+        let first = table.pairs().expect("the default FMU has pair slots").count as u32;
+        let slots = table.variables().iter().filter(|v| v.vr >= first);
+        let of = |k| {
+            slots
+                .clone()
+                .filter(move |v| v.signal.kind == k)
+                .map(|v| v.vr)
+        };
+        (of(Kind::Real).collect(), of(Kind::Integer).collect())
+    };
+    let (mut py, mut pi) = (vec![0.0; pair_vr.len()], vec![0; pair_int_vr.len()]);
     for _ in 0..rounds {
         let t = std::time::Instant::now();
         for x in &u {
@@ -141,6 +163,46 @@ fn fmu(c: &mut Criterion) {
         rust_ns.push(r);
         fmu_ns.push(f);
         diffs.push(f - r);
+        // With the pair slots: the Rust API ranks them after its step, the FMU when they are
+        // read.
+        let t = std::time::Instant::now();
+        for x in &u {
+            black_box(
+                guard::step(
+                    &model,
+                    &mut data,
+                    H,
+                    &x[0..6],
+                    &x[6..12],
+                    &x[12..18],
+                    &x[18..24],
+                )
+                .unwrap(),
+            );
+            black_box(closest_pairs(&model, &mut data, 4).unwrap().len());
+        }
+        let r = t.elapsed().as_nanos() as f64 / n as f64;
+        let t = std::time::Instant::now();
+        for x in &u {
+            // SAFETY: as above.
+            unsafe {
+                fmi2SetReal(inst, in_vr.as_ptr(), 24, x.as_ptr());
+                black_box(fmi2DoStep(inst, i as f64 * H, H, FMI2_FALSE));
+                fmi2GetReal(inst, out_vr.as_ptr(), 20, y.as_mut_ptr());
+                fmi2GetReal(inst, pair_vr.as_ptr(), pair_vr.len(), py.as_mut_ptr());
+                fmi2GetInteger(
+                    inst,
+                    pair_int_vr.as_ptr(),
+                    pair_int_vr.len(),
+                    pi.as_mut_ptr(),
+                );
+            }
+            i += 1;
+        }
+        let f = t.elapsed().as_nanos() as f64 / n as f64;
+        rust_pairs_ns.push(r);
+        fmu_pairs_ns.push(f);
+        pair_diffs.push(f - r);
     }
     let median = |v: &mut Vec<f64>| {
         v.sort_by(f64::total_cmp);
@@ -148,10 +210,14 @@ fn fmu(c: &mut Criterion) {
     };
     let json = format!(
         "{{\"rounds\": {rounds}, \"rust_step_ns\": {:.1}, \"fmu_sample_ns\": {:.1}, \
-         \"overhead_ns\": {:.1}}}\n",
+         \"overhead_ns\": {:.1}, \"rust_step_pairs_ns\": {:.1}, \"fmu_sample_pairs_ns\": {:.1}, \
+         \"pairs_overhead_ns\": {:.1}}}\n",
         median(&mut rust_ns),
         median(&mut fmu_ns),
-        median(&mut diffs)
+        median(&mut diffs),
+        median(&mut rust_pairs_ns),
+        median(&mut fmu_pairs_ns),
+        median(&mut pair_diffs)
     );
     eprintln!("fmu paired rounds: {json}");
     let path = common::custom_output_dir().join("fmu_overhead.json");

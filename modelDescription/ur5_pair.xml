@@ -3,7 +3,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="ur5_pair"
-  guid="{5f89935a-4792-9d17-4a4d-fe570bfde4da}"
+  guid="{45e1bf7c-7ace-4f24-0537-53047dfc4c65}"
   description="Mutual collision guard for the robot cell 'ur5_pair' (arm 1: 6 joints, arm 2: 6 joints, 1 fixed obstacle): joint torque corrections from a virtual impedance on the minimum distance"
   version="0.1.0"
   generationTool="dual-arm-guard 0.1.0"
@@ -31,6 +31,7 @@
     <Unit name="m"><BaseUnit m="1"/></Unit>
     <Unit name="N"><BaseUnit kg="1" m="1" s="-2"/></Unit>
     <Unit name="1"><BaseUnit/></Unit>
+    <Unit name="m/rad"><BaseUnit m="1" rad="-1"/></Unit>
   </UnitDefinitions>
   <LogCategories>
     <Category name="logEvents" description="Collision and joint-limit flags switching on or off"/>
@@ -328,6 +329,410 @@
     <ScalarVariable name="blended_pairs" valueReference="71" description="Link pairs sharing the force: 1 unless another pair is within 12 mm of the closest" causality="output" variability="discrete">
       <Integer/>
     </ScalarVariable>
+    <!-- index 73 -->
+    <ScalarVariable name="pair_count" valueReference="72" description="How many of the pair[k] slots hold a pair: the body pairs within d0 of the minimum distance, at most the FMU's number of slots (cargo fmu --pairs K)" causality="output" variability="discrete">
+      <Integer/>
+    </ScalarVariable>
+    <!-- index 74 -->
+    <ScalarVariable name="pair[1].distance" valueReference="73" description="Closest pair 1 (ranked by distance, then by penetration depth, then by pair index): distance between its bodies; 0 in contact; 1.7976931348623157e308 when the slot is empty (see pair_count)" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 75 -->
+    <ScalarVariable name="pair[1].signed_distance" valueReference="74" description="Closest pair 1: the distance apart, minus the penetration depth in contact (the quantity pair[1].jd is the gradient of); 1.7976931348623157e308 when the slot is empty" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 76 -->
+    <ScalarVariable name="pair[1].normal[1]" valueReference="75" description="Closest pair 1: unit normal from its arm-1 side towards its arm-2 side, in contact the direction of least penetration (0 in an empty slot), x" causality="output" variability="continuous">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- index 77 -->
+    <ScalarVariable name="pair[1].normal[2]" valueReference="76" description="Closest pair 1: unit normal from its arm-1 side towards its arm-2 side, in contact the direction of least penetration (0 in an empty slot), y" causality="output" variability="continuous">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- index 78 -->
+    <ScalarVariable name="pair[1].normal[3]" valueReference="77" description="Closest pair 1: unit normal from its arm-1 side towards its arm-2 side, in contact the direction of least penetration (0 in an empty slot), z" causality="output" variability="continuous">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- index 79 -->
+    <ScalarVariable name="pair[1].p1[1]" valueReference="78" description="Closest pair 1: witness point on the arm-1 side (in contact the deepest point), world frame (0 in an empty slot), x" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 80 -->
+    <ScalarVariable name="pair[1].p1[2]" valueReference="79" description="Closest pair 1: witness point on the arm-1 side (in contact the deepest point), world frame (0 in an empty slot), y" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 81 -->
+    <ScalarVariable name="pair[1].p1[3]" valueReference="80" description="Closest pair 1: witness point on the arm-1 side (in contact the deepest point), world frame (0 in an empty slot), z" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 82 -->
+    <ScalarVariable name="pair[1].p2[1]" valueReference="81" description="Closest pair 1: witness point on the arm-2 side, world frame (0 in an empty slot), x" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 83 -->
+    <ScalarVariable name="pair[1].p2[2]" valueReference="82" description="Closest pair 1: witness point on the arm-2 side, world frame (0 in an empty slot), y" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 84 -->
+    <ScalarVariable name="pair[1].p2[3]" valueReference="83" description="Closest pair 1: witness point on the arm-2 side, world frame (0 in an empty slot), z" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 85 -->
+    <ScalarVariable name="pair[1].jd[1]" valueReference="84" description="Closest pair 1: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 1 joint 1 (shoulder_pan_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 86 -->
+    <ScalarVariable name="pair[1].jd[2]" valueReference="85" description="Closest pair 1: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 1 joint 2 (shoulder_lift_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 87 -->
+    <ScalarVariable name="pair[1].jd[3]" valueReference="86" description="Closest pair 1: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 1 joint 3 (elbow_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 88 -->
+    <ScalarVariable name="pair[1].jd[4]" valueReference="87" description="Closest pair 1: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 1 joint 4 (wrist_1_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 89 -->
+    <ScalarVariable name="pair[1].jd[5]" valueReference="88" description="Closest pair 1: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 1 joint 5 (wrist_2_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 90 -->
+    <ScalarVariable name="pair[1].jd[6]" valueReference="89" description="Closest pair 1: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 1 joint 6 (wrist_3_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 91 -->
+    <ScalarVariable name="pair[1].jd[7]" valueReference="90" description="Closest pair 1: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 2 joint 1 (shoulder_pan_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 92 -->
+    <ScalarVariable name="pair[1].jd[8]" valueReference="91" description="Closest pair 1: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 2 joint 2 (shoulder_lift_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 93 -->
+    <ScalarVariable name="pair[1].jd[9]" valueReference="92" description="Closest pair 1: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 2 joint 3 (elbow_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 94 -->
+    <ScalarVariable name="pair[1].jd[10]" valueReference="93" description="Closest pair 1: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 2 joint 4 (wrist_1_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 95 -->
+    <ScalarVariable name="pair[1].jd[11]" valueReference="94" description="Closest pair 1: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 2 joint 5 (wrist_2_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 96 -->
+    <ScalarVariable name="pair[1].jd[12]" valueReference="95" description="Closest pair 1: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 2 joint 6 (wrist_3_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 97 -->
+    <ScalarVariable name="pair[1].link1" valueReference="96" description="Closest pair 1: link of its arm-1 side, numbered as link1 (0 for an obstacle or an empty slot): 1 = shoulder_link, 2 = upper_arm_link, 3 = forearm_link, 4 = wrist_1_link, 5 = wrist_2_link, 6 = wrist_3_link, 7 = ee_link" causality="output" variability="discrete">
+      <Integer/>
+    </ScalarVariable>
+    <!-- index 98 -->
+    <ScalarVariable name="pair[1].link2" valueReference="97" description="Closest pair 1: link of its arm-2 side, numbered as link2 (0 for an obstacle or an empty slot): 1 = shoulder_link, 2 = upper_arm_link, 3 = forearm_link, 4 = wrist_1_link, 5 = wrist_2_link, 6 = wrist_3_link, 7 = ee_link" causality="output" variability="discrete">
+      <Integer/>
+    </ScalarVariable>
+    <!-- index 99 -->
+    <ScalarVariable name="pair[2].distance" valueReference="98" description="Closest pair 2 (ranked by distance, then by penetration depth, then by pair index): distance between its bodies; 0 in contact; 1.7976931348623157e308 when the slot is empty (see pair_count)" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 100 -->
+    <ScalarVariable name="pair[2].signed_distance" valueReference="99" description="Closest pair 2: the distance apart, minus the penetration depth in contact (the quantity pair[2].jd is the gradient of); 1.7976931348623157e308 when the slot is empty" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 101 -->
+    <ScalarVariable name="pair[2].normal[1]" valueReference="100" description="Closest pair 2: unit normal from its arm-1 side towards its arm-2 side, in contact the direction of least penetration (0 in an empty slot), x" causality="output" variability="continuous">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- index 102 -->
+    <ScalarVariable name="pair[2].normal[2]" valueReference="101" description="Closest pair 2: unit normal from its arm-1 side towards its arm-2 side, in contact the direction of least penetration (0 in an empty slot), y" causality="output" variability="continuous">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- index 103 -->
+    <ScalarVariable name="pair[2].normal[3]" valueReference="102" description="Closest pair 2: unit normal from its arm-1 side towards its arm-2 side, in contact the direction of least penetration (0 in an empty slot), z" causality="output" variability="continuous">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- index 104 -->
+    <ScalarVariable name="pair[2].p1[1]" valueReference="103" description="Closest pair 2: witness point on the arm-1 side (in contact the deepest point), world frame (0 in an empty slot), x" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 105 -->
+    <ScalarVariable name="pair[2].p1[2]" valueReference="104" description="Closest pair 2: witness point on the arm-1 side (in contact the deepest point), world frame (0 in an empty slot), y" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 106 -->
+    <ScalarVariable name="pair[2].p1[3]" valueReference="105" description="Closest pair 2: witness point on the arm-1 side (in contact the deepest point), world frame (0 in an empty slot), z" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 107 -->
+    <ScalarVariable name="pair[2].p2[1]" valueReference="106" description="Closest pair 2: witness point on the arm-2 side, world frame (0 in an empty slot), x" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 108 -->
+    <ScalarVariable name="pair[2].p2[2]" valueReference="107" description="Closest pair 2: witness point on the arm-2 side, world frame (0 in an empty slot), y" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 109 -->
+    <ScalarVariable name="pair[2].p2[3]" valueReference="108" description="Closest pair 2: witness point on the arm-2 side, world frame (0 in an empty slot), z" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 110 -->
+    <ScalarVariable name="pair[2].jd[1]" valueReference="109" description="Closest pair 2: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 1 joint 1 (shoulder_pan_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 111 -->
+    <ScalarVariable name="pair[2].jd[2]" valueReference="110" description="Closest pair 2: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 1 joint 2 (shoulder_lift_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 112 -->
+    <ScalarVariable name="pair[2].jd[3]" valueReference="111" description="Closest pair 2: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 1 joint 3 (elbow_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 113 -->
+    <ScalarVariable name="pair[2].jd[4]" valueReference="112" description="Closest pair 2: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 1 joint 4 (wrist_1_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 114 -->
+    <ScalarVariable name="pair[2].jd[5]" valueReference="113" description="Closest pair 2: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 1 joint 5 (wrist_2_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 115 -->
+    <ScalarVariable name="pair[2].jd[6]" valueReference="114" description="Closest pair 2: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 1 joint 6 (wrist_3_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 116 -->
+    <ScalarVariable name="pair[2].jd[7]" valueReference="115" description="Closest pair 2: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 2 joint 1 (shoulder_pan_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 117 -->
+    <ScalarVariable name="pair[2].jd[8]" valueReference="116" description="Closest pair 2: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 2 joint 2 (shoulder_lift_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 118 -->
+    <ScalarVariable name="pair[2].jd[9]" valueReference="117" description="Closest pair 2: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 2 joint 3 (elbow_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 119 -->
+    <ScalarVariable name="pair[2].jd[10]" valueReference="118" description="Closest pair 2: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 2 joint 4 (wrist_1_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 120 -->
+    <ScalarVariable name="pair[2].jd[11]" valueReference="119" description="Closest pair 2: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 2 joint 5 (wrist_2_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 121 -->
+    <ScalarVariable name="pair[2].jd[12]" valueReference="120" description="Closest pair 2: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 2 joint 6 (wrist_3_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 122 -->
+    <ScalarVariable name="pair[2].link1" valueReference="121" description="Closest pair 2: link of its arm-1 side, numbered as link1 (0 for an obstacle or an empty slot): 1 = shoulder_link, 2 = upper_arm_link, 3 = forearm_link, 4 = wrist_1_link, 5 = wrist_2_link, 6 = wrist_3_link, 7 = ee_link" causality="output" variability="discrete">
+      <Integer/>
+    </ScalarVariable>
+    <!-- index 123 -->
+    <ScalarVariable name="pair[2].link2" valueReference="122" description="Closest pair 2: link of its arm-2 side, numbered as link2 (0 for an obstacle or an empty slot): 1 = shoulder_link, 2 = upper_arm_link, 3 = forearm_link, 4 = wrist_1_link, 5 = wrist_2_link, 6 = wrist_3_link, 7 = ee_link" causality="output" variability="discrete">
+      <Integer/>
+    </ScalarVariable>
+    <!-- index 124 -->
+    <ScalarVariable name="pair[3].distance" valueReference="123" description="Closest pair 3 (ranked by distance, then by penetration depth, then by pair index): distance between its bodies; 0 in contact; 1.7976931348623157e308 when the slot is empty (see pair_count)" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 125 -->
+    <ScalarVariable name="pair[3].signed_distance" valueReference="124" description="Closest pair 3: the distance apart, minus the penetration depth in contact (the quantity pair[3].jd is the gradient of); 1.7976931348623157e308 when the slot is empty" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 126 -->
+    <ScalarVariable name="pair[3].normal[1]" valueReference="125" description="Closest pair 3: unit normal from its arm-1 side towards its arm-2 side, in contact the direction of least penetration (0 in an empty slot), x" causality="output" variability="continuous">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- index 127 -->
+    <ScalarVariable name="pair[3].normal[2]" valueReference="126" description="Closest pair 3: unit normal from its arm-1 side towards its arm-2 side, in contact the direction of least penetration (0 in an empty slot), y" causality="output" variability="continuous">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- index 128 -->
+    <ScalarVariable name="pair[3].normal[3]" valueReference="127" description="Closest pair 3: unit normal from its arm-1 side towards its arm-2 side, in contact the direction of least penetration (0 in an empty slot), z" causality="output" variability="continuous">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- index 129 -->
+    <ScalarVariable name="pair[3].p1[1]" valueReference="128" description="Closest pair 3: witness point on the arm-1 side (in contact the deepest point), world frame (0 in an empty slot), x" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 130 -->
+    <ScalarVariable name="pair[3].p1[2]" valueReference="129" description="Closest pair 3: witness point on the arm-1 side (in contact the deepest point), world frame (0 in an empty slot), y" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 131 -->
+    <ScalarVariable name="pair[3].p1[3]" valueReference="130" description="Closest pair 3: witness point on the arm-1 side (in contact the deepest point), world frame (0 in an empty slot), z" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 132 -->
+    <ScalarVariable name="pair[3].p2[1]" valueReference="131" description="Closest pair 3: witness point on the arm-2 side, world frame (0 in an empty slot), x" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 133 -->
+    <ScalarVariable name="pair[3].p2[2]" valueReference="132" description="Closest pair 3: witness point on the arm-2 side, world frame (0 in an empty slot), y" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 134 -->
+    <ScalarVariable name="pair[3].p2[3]" valueReference="133" description="Closest pair 3: witness point on the arm-2 side, world frame (0 in an empty slot), z" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 135 -->
+    <ScalarVariable name="pair[3].jd[1]" valueReference="134" description="Closest pair 3: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 1 joint 1 (shoulder_pan_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 136 -->
+    <ScalarVariable name="pair[3].jd[2]" valueReference="135" description="Closest pair 3: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 1 joint 2 (shoulder_lift_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 137 -->
+    <ScalarVariable name="pair[3].jd[3]" valueReference="136" description="Closest pair 3: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 1 joint 3 (elbow_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 138 -->
+    <ScalarVariable name="pair[3].jd[4]" valueReference="137" description="Closest pair 3: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 1 joint 4 (wrist_1_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 139 -->
+    <ScalarVariable name="pair[3].jd[5]" valueReference="138" description="Closest pair 3: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 1 joint 5 (wrist_2_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 140 -->
+    <ScalarVariable name="pair[3].jd[6]" valueReference="139" description="Closest pair 3: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 1 joint 6 (wrist_3_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 141 -->
+    <ScalarVariable name="pair[3].jd[7]" valueReference="140" description="Closest pair 3: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 2 joint 1 (shoulder_pan_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 142 -->
+    <ScalarVariable name="pair[3].jd[8]" valueReference="141" description="Closest pair 3: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 2 joint 2 (shoulder_lift_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 143 -->
+    <ScalarVariable name="pair[3].jd[9]" valueReference="142" description="Closest pair 3: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 2 joint 3 (elbow_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 144 -->
+    <ScalarVariable name="pair[3].jd[10]" valueReference="143" description="Closest pair 3: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 2 joint 4 (wrist_1_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 145 -->
+    <ScalarVariable name="pair[3].jd[11]" valueReference="144" description="Closest pair 3: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 2 joint 5 (wrist_2_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 146 -->
+    <ScalarVariable name="pair[3].jd[12]" valueReference="145" description="Closest pair 3: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 2 joint 6 (wrist_3_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 147 -->
+    <ScalarVariable name="pair[3].link1" valueReference="146" description="Closest pair 3: link of its arm-1 side, numbered as link1 (0 for an obstacle or an empty slot): 1 = shoulder_link, 2 = upper_arm_link, 3 = forearm_link, 4 = wrist_1_link, 5 = wrist_2_link, 6 = wrist_3_link, 7 = ee_link" causality="output" variability="discrete">
+      <Integer/>
+    </ScalarVariable>
+    <!-- index 148 -->
+    <ScalarVariable name="pair[3].link2" valueReference="147" description="Closest pair 3: link of its arm-2 side, numbered as link2 (0 for an obstacle or an empty slot): 1 = shoulder_link, 2 = upper_arm_link, 3 = forearm_link, 4 = wrist_1_link, 5 = wrist_2_link, 6 = wrist_3_link, 7 = ee_link" causality="output" variability="discrete">
+      <Integer/>
+    </ScalarVariable>
+    <!-- index 149 -->
+    <ScalarVariable name="pair[4].distance" valueReference="148" description="Closest pair 4 (ranked by distance, then by penetration depth, then by pair index): distance between its bodies; 0 in contact; 1.7976931348623157e308 when the slot is empty (see pair_count)" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 150 -->
+    <ScalarVariable name="pair[4].signed_distance" valueReference="149" description="Closest pair 4: the distance apart, minus the penetration depth in contact (the quantity pair[4].jd is the gradient of); 1.7976931348623157e308 when the slot is empty" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 151 -->
+    <ScalarVariable name="pair[4].normal[1]" valueReference="150" description="Closest pair 4: unit normal from its arm-1 side towards its arm-2 side, in contact the direction of least penetration (0 in an empty slot), x" causality="output" variability="continuous">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- index 152 -->
+    <ScalarVariable name="pair[4].normal[2]" valueReference="151" description="Closest pair 4: unit normal from its arm-1 side towards its arm-2 side, in contact the direction of least penetration (0 in an empty slot), y" causality="output" variability="continuous">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- index 153 -->
+    <ScalarVariable name="pair[4].normal[3]" valueReference="152" description="Closest pair 4: unit normal from its arm-1 side towards its arm-2 side, in contact the direction of least penetration (0 in an empty slot), z" causality="output" variability="continuous">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- index 154 -->
+    <ScalarVariable name="pair[4].p1[1]" valueReference="153" description="Closest pair 4: witness point on the arm-1 side (in contact the deepest point), world frame (0 in an empty slot), x" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 155 -->
+    <ScalarVariable name="pair[4].p1[2]" valueReference="154" description="Closest pair 4: witness point on the arm-1 side (in contact the deepest point), world frame (0 in an empty slot), y" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 156 -->
+    <ScalarVariable name="pair[4].p1[3]" valueReference="155" description="Closest pair 4: witness point on the arm-1 side (in contact the deepest point), world frame (0 in an empty slot), z" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 157 -->
+    <ScalarVariable name="pair[4].p2[1]" valueReference="156" description="Closest pair 4: witness point on the arm-2 side, world frame (0 in an empty slot), x" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 158 -->
+    <ScalarVariable name="pair[4].p2[2]" valueReference="157" description="Closest pair 4: witness point on the arm-2 side, world frame (0 in an empty slot), y" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 159 -->
+    <ScalarVariable name="pair[4].p2[3]" valueReference="158" description="Closest pair 4: witness point on the arm-2 side, world frame (0 in an empty slot), z" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 160 -->
+    <ScalarVariable name="pair[4].jd[1]" valueReference="159" description="Closest pair 4: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 1 joint 1 (shoulder_pan_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 161 -->
+    <ScalarVariable name="pair[4].jd[2]" valueReference="160" description="Closest pair 4: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 1 joint 2 (shoulder_lift_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 162 -->
+    <ScalarVariable name="pair[4].jd[3]" valueReference="161" description="Closest pair 4: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 1 joint 3 (elbow_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 163 -->
+    <ScalarVariable name="pair[4].jd[4]" valueReference="162" description="Closest pair 4: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 1 joint 4 (wrist_1_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 164 -->
+    <ScalarVariable name="pair[4].jd[5]" valueReference="163" description="Closest pair 4: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 1 joint 5 (wrist_2_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 165 -->
+    <ScalarVariable name="pair[4].jd[6]" valueReference="164" description="Closest pair 4: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 1 joint 6 (wrist_3_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 166 -->
+    <ScalarVariable name="pair[4].jd[7]" valueReference="165" description="Closest pair 4: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 2 joint 1 (shoulder_pan_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 167 -->
+    <ScalarVariable name="pair[4].jd[8]" valueReference="166" description="Closest pair 4: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 2 joint 2 (shoulder_lift_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 168 -->
+    <ScalarVariable name="pair[4].jd[9]" valueReference="167" description="Closest pair 4: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 2 joint 3 (elbow_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 169 -->
+    <ScalarVariable name="pair[4].jd[10]" valueReference="168" description="Closest pair 4: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 2 joint 4 (wrist_1_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 170 -->
+    <ScalarVariable name="pair[4].jd[11]" valueReference="169" description="Closest pair 4: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 2 joint 5 (wrist_2_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 171 -->
+    <ScalarVariable name="pair[4].jd[12]" valueReference="170" description="Closest pair 4: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot), column of arm 2 joint 6 (wrist_3_joint)" causality="output" variability="continuous">
+      <Real unit="m/rad"/>
+    </ScalarVariable>
+    <!-- index 172 -->
+    <ScalarVariable name="pair[4].link1" valueReference="171" description="Closest pair 4: link of its arm-1 side, numbered as link1 (0 for an obstacle or an empty slot): 1 = shoulder_link, 2 = upper_arm_link, 3 = forearm_link, 4 = wrist_1_link, 5 = wrist_2_link, 6 = wrist_3_link, 7 = ee_link" causality="output" variability="discrete">
+      <Integer/>
+    </ScalarVariable>
+    <!-- index 173 -->
+    <ScalarVariable name="pair[4].link2" valueReference="172" description="Closest pair 4: link of its arm-2 side, numbered as link2 (0 for an obstacle or an empty slot): 1 = shoulder_link, 2 = upper_arm_link, 3 = forearm_link, 4 = wrist_1_link, 5 = wrist_2_link, 6 = wrist_3_link, 7 = ee_link" causality="output" variability="discrete">
+      <Integer/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -359,6 +764,107 @@
       <Unknown index="70" dependencies=""/>
       <Unknown index="71" dependencies=""/>
       <Unknown index="72" dependencies=""/>
+      <Unknown index="73" dependencies=""/>
+      <Unknown index="74" dependencies=""/>
+      <Unknown index="75" dependencies=""/>
+      <Unknown index="76" dependencies=""/>
+      <Unknown index="77" dependencies=""/>
+      <Unknown index="78" dependencies=""/>
+      <Unknown index="79" dependencies=""/>
+      <Unknown index="80" dependencies=""/>
+      <Unknown index="81" dependencies=""/>
+      <Unknown index="82" dependencies=""/>
+      <Unknown index="83" dependencies=""/>
+      <Unknown index="84" dependencies=""/>
+      <Unknown index="85" dependencies=""/>
+      <Unknown index="86" dependencies=""/>
+      <Unknown index="87" dependencies=""/>
+      <Unknown index="88" dependencies=""/>
+      <Unknown index="89" dependencies=""/>
+      <Unknown index="90" dependencies=""/>
+      <Unknown index="91" dependencies=""/>
+      <Unknown index="92" dependencies=""/>
+      <Unknown index="93" dependencies=""/>
+      <Unknown index="94" dependencies=""/>
+      <Unknown index="95" dependencies=""/>
+      <Unknown index="96" dependencies=""/>
+      <Unknown index="97" dependencies=""/>
+      <Unknown index="98" dependencies=""/>
+      <Unknown index="99" dependencies=""/>
+      <Unknown index="100" dependencies=""/>
+      <Unknown index="101" dependencies=""/>
+      <Unknown index="102" dependencies=""/>
+      <Unknown index="103" dependencies=""/>
+      <Unknown index="104" dependencies=""/>
+      <Unknown index="105" dependencies=""/>
+      <Unknown index="106" dependencies=""/>
+      <Unknown index="107" dependencies=""/>
+      <Unknown index="108" dependencies=""/>
+      <Unknown index="109" dependencies=""/>
+      <Unknown index="110" dependencies=""/>
+      <Unknown index="111" dependencies=""/>
+      <Unknown index="112" dependencies=""/>
+      <Unknown index="113" dependencies=""/>
+      <Unknown index="114" dependencies=""/>
+      <Unknown index="115" dependencies=""/>
+      <Unknown index="116" dependencies=""/>
+      <Unknown index="117" dependencies=""/>
+      <Unknown index="118" dependencies=""/>
+      <Unknown index="119" dependencies=""/>
+      <Unknown index="120" dependencies=""/>
+      <Unknown index="121" dependencies=""/>
+      <Unknown index="122" dependencies=""/>
+      <Unknown index="123" dependencies=""/>
+      <Unknown index="124" dependencies=""/>
+      <Unknown index="125" dependencies=""/>
+      <Unknown index="126" dependencies=""/>
+      <Unknown index="127" dependencies=""/>
+      <Unknown index="128" dependencies=""/>
+      <Unknown index="129" dependencies=""/>
+      <Unknown index="130" dependencies=""/>
+      <Unknown index="131" dependencies=""/>
+      <Unknown index="132" dependencies=""/>
+      <Unknown index="133" dependencies=""/>
+      <Unknown index="134" dependencies=""/>
+      <Unknown index="135" dependencies=""/>
+      <Unknown index="136" dependencies=""/>
+      <Unknown index="137" dependencies=""/>
+      <Unknown index="138" dependencies=""/>
+      <Unknown index="139" dependencies=""/>
+      <Unknown index="140" dependencies=""/>
+      <Unknown index="141" dependencies=""/>
+      <Unknown index="142" dependencies=""/>
+      <Unknown index="143" dependencies=""/>
+      <Unknown index="144" dependencies=""/>
+      <Unknown index="145" dependencies=""/>
+      <Unknown index="146" dependencies=""/>
+      <Unknown index="147" dependencies=""/>
+      <Unknown index="148" dependencies=""/>
+      <Unknown index="149" dependencies=""/>
+      <Unknown index="150" dependencies=""/>
+      <Unknown index="151" dependencies=""/>
+      <Unknown index="152" dependencies=""/>
+      <Unknown index="153" dependencies=""/>
+      <Unknown index="154" dependencies=""/>
+      <Unknown index="155" dependencies=""/>
+      <Unknown index="156" dependencies=""/>
+      <Unknown index="157" dependencies=""/>
+      <Unknown index="158" dependencies=""/>
+      <Unknown index="159" dependencies=""/>
+      <Unknown index="160" dependencies=""/>
+      <Unknown index="161" dependencies=""/>
+      <Unknown index="162" dependencies=""/>
+      <Unknown index="163" dependencies=""/>
+      <Unknown index="164" dependencies=""/>
+      <Unknown index="165" dependencies=""/>
+      <Unknown index="166" dependencies=""/>
+      <Unknown index="167" dependencies=""/>
+      <Unknown index="168" dependencies=""/>
+      <Unknown index="169" dependencies=""/>
+      <Unknown index="170" dependencies=""/>
+      <Unknown index="171" dependencies=""/>
+      <Unknown index="172" dependencies=""/>
+      <Unknown index="173" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="25"/>
@@ -389,6 +895,107 @@
       <Unknown index="70"/>
       <Unknown index="71"/>
       <Unknown index="72"/>
+      <Unknown index="73"/>
+      <Unknown index="74"/>
+      <Unknown index="75"/>
+      <Unknown index="76"/>
+      <Unknown index="77"/>
+      <Unknown index="78"/>
+      <Unknown index="79"/>
+      <Unknown index="80"/>
+      <Unknown index="81"/>
+      <Unknown index="82"/>
+      <Unknown index="83"/>
+      <Unknown index="84"/>
+      <Unknown index="85"/>
+      <Unknown index="86"/>
+      <Unknown index="87"/>
+      <Unknown index="88"/>
+      <Unknown index="89"/>
+      <Unknown index="90"/>
+      <Unknown index="91"/>
+      <Unknown index="92"/>
+      <Unknown index="93"/>
+      <Unknown index="94"/>
+      <Unknown index="95"/>
+      <Unknown index="96"/>
+      <Unknown index="97"/>
+      <Unknown index="98"/>
+      <Unknown index="99"/>
+      <Unknown index="100"/>
+      <Unknown index="101"/>
+      <Unknown index="102"/>
+      <Unknown index="103"/>
+      <Unknown index="104"/>
+      <Unknown index="105"/>
+      <Unknown index="106"/>
+      <Unknown index="107"/>
+      <Unknown index="108"/>
+      <Unknown index="109"/>
+      <Unknown index="110"/>
+      <Unknown index="111"/>
+      <Unknown index="112"/>
+      <Unknown index="113"/>
+      <Unknown index="114"/>
+      <Unknown index="115"/>
+      <Unknown index="116"/>
+      <Unknown index="117"/>
+      <Unknown index="118"/>
+      <Unknown index="119"/>
+      <Unknown index="120"/>
+      <Unknown index="121"/>
+      <Unknown index="122"/>
+      <Unknown index="123"/>
+      <Unknown index="124"/>
+      <Unknown index="125"/>
+      <Unknown index="126"/>
+      <Unknown index="127"/>
+      <Unknown index="128"/>
+      <Unknown index="129"/>
+      <Unknown index="130"/>
+      <Unknown index="131"/>
+      <Unknown index="132"/>
+      <Unknown index="133"/>
+      <Unknown index="134"/>
+      <Unknown index="135"/>
+      <Unknown index="136"/>
+      <Unknown index="137"/>
+      <Unknown index="138"/>
+      <Unknown index="139"/>
+      <Unknown index="140"/>
+      <Unknown index="141"/>
+      <Unknown index="142"/>
+      <Unknown index="143"/>
+      <Unknown index="144"/>
+      <Unknown index="145"/>
+      <Unknown index="146"/>
+      <Unknown index="147"/>
+      <Unknown index="148"/>
+      <Unknown index="149"/>
+      <Unknown index="150"/>
+      <Unknown index="151"/>
+      <Unknown index="152"/>
+      <Unknown index="153"/>
+      <Unknown index="154"/>
+      <Unknown index="155"/>
+      <Unknown index="156"/>
+      <Unknown index="157"/>
+      <Unknown index="158"/>
+      <Unknown index="159"/>
+      <Unknown index="160"/>
+      <Unknown index="161"/>
+      <Unknown index="162"/>
+      <Unknown index="163"/>
+      <Unknown index="164"/>
+      <Unknown index="165"/>
+      <Unknown index="166"/>
+      <Unknown index="167"/>
+      <Unknown index="168"/>
+      <Unknown index="169"/>
+      <Unknown index="170"/>
+      <Unknown index="171"/>
+      <Unknown index="172"/>
+      <Unknown index="173"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -26,8 +26,10 @@ use crate::fmi2::types::{
     fmi2Boolean, fmi2CallbackFunctions, fmi2Component, fmi2Integer, fmi2Status, FMI2_CO_SIMULATION,
     FMI2_FALSE, FMI2_TRUE,
 };
-use crate::fmi2::variables::{Causality, Kind, Role, Table, Variable};
+use crate::fmi2::variables::{Causality, Kind, PairLayout, Role, Table, Variable};
+use crate::guard::pairs::{closest_pairs, ClosestPairs};
 use crate::guard::Output;
+use crate::guard::{Data, Model};
 use std::cell::RefCell;
 use std::ffi::CString;
 use std::fmt;
@@ -109,6 +111,9 @@ pub struct Sample<'a> {
     pub dtau: [&'a [f64]; 2],
     /// The step's output.
     pub output: &'a Output,
+    /// The `pair[k]` slots' layout and the pairs ranked after the step
+    /// ([`crate::guard::pairs::closest_pairs`] with `k` = the slots), for a table with slots.
+    pub pairs: Option<(&'a PairLayout, &'a ClosestPairs)>,
 }
 
 impl<'a> Sample<'a> {
@@ -118,6 +123,16 @@ impl<'a> Sample<'a> {
             inputs,
             dtau: [&output.dtau1, &output.dtau2],
             output,
+            pairs: None,
+        }
+    }
+
+    /// This sample with the pairs `ranked` after its step, in the slots of `table` (which
+    /// must have slots).
+    pub fn with_pairs(self, table: &'a Table, ranked: &'a ClosestPairs) -> Self {
+        Self {
+            pairs: table.pairs().map(|l| (l, ranked)),
+            ..self
         }
     }
 
@@ -144,8 +159,58 @@ impl<'a> Sample<'a> {
             Role::DampingScale => o.repulsion.damping_scale,
             Role::InertiaScale => o.repulsion.inertia_scale,
             Role::BlendedPairs => o.blended_pairs.into(),
+            r if r == Role::PairCount || r.per_pair() => return self.pair_value(v),
             _ => return None,
         })
+    }
+
+    /// The value of a `pair_count` or `pair[k].*` variable: empty slots hold distances of
+    /// `f64::MAX` and zeros (see [`ClosestPairs::write_flat`]).
+    fn pair_value(&self, v: &Variable) -> Option<f64> {
+        let (layout, ranked) = self.pairs?;
+        if v.signal.role == Role::PairCount {
+            return Some(ranked.len().min(layout.k) as f64);
+        }
+        let slot = (v.vr as usize).checked_sub(layout.first)? / layout.stride;
+        let (e, p) = (v.element, ranked.pairs().get(slot));
+        let Some(p) = p else {
+            return Some(match v.signal.role {
+                Role::PairDistance | Role::PairSignedDistance => f64::MAX,
+                _ => 0.0,
+            });
+        };
+        Some(match v.signal.role {
+            Role::PairDistance => p.distance,
+            Role::PairSignedDistance => p.signed_distance,
+            Role::PairNormal => *p.normal.get(e)?,
+            Role::PairP1 => *p.p1.get(e)?,
+            Role::PairP2 => *p.p2.get(e)?,
+            Role::PairJd => *ranked.jacobian(slot).get(e)?,
+            Role::PairLink1 => p.link1.into(),
+            Role::PairLink2 => p.link2.into(),
+            _ => return None,
+        })
+    }
+
+    /// [`Sample::real_outputs`] of a step that ran on `data` (for `model`): its closest pairs
+    /// ranked into `table`'s slots first, as the FMU ranks them when they are read.
+    pub fn real_outputs_after(
+        &self,
+        table: &Table,
+        model: &Model,
+        data: &mut Data,
+    ) -> Result<Vec<f64>, String> {
+        let Some(layout) = table.pairs() else {
+            return self.real_outputs(table);
+        };
+        let ranked = closest_pairs(model, data, layout.k).map_err(|e| e.to_string())?;
+        Sample {
+            inputs: self.inputs,
+            dtau: self.dtau,
+            output: self.output,
+            pairs: Some((layout, ranked)),
+        }
+        .real_outputs(table)
     }
 
     /// The Real outputs of `table` ([`real_outputs`]) in this sample, as the FMU's
@@ -231,36 +296,48 @@ pub struct Fmu {
     u: RefCell<Vec<f64>>,
 }
 
+/// `fmi2Instantiate` of a co-simulation instance named `name` for `guid`, without a logger or
+/// resources: NULL when the binary has no model of that GUID.
+pub fn instantiate(name: &str, guid: &str) -> fmi2Component {
+    let cb = fmi2CallbackFunctions {
+        logger: None,
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: std::ptr::null_mut(),
+    };
+    // A name with a NUL byte is no name: fmi2Instantiate refuses NULL.
+    let name = CString::new(name).ok();
+    let guid = CString::new(guid).ok();
+    let ptr = |s: &Option<CString>| s.as_ref().map_or(std::ptr::null(), |s| s.as_ptr());
+    // SAFETY: NUL-terminated strings (or NULL) and a callback structure that outlive the
+    // call.
+    unsafe {
+        fmi2Instantiate(
+            ptr(&name),
+            FMI2_CO_SIMULATION,
+            ptr(&guid),
+            std::ptr::null(),
+            &cb,
+            FMI2_FALSE,
+            FMI2_FALSE,
+        )
+    }
+}
+
 impl Fmu {
     /// An instance of the PUMA FMU named `name`, without a logger (so nothing on its sample
     /// path formats messages), set up and initialized at time 0.
     pub fn puma(name: &str) -> Result<Self, DriveError> {
-        let cb = fmi2CallbackFunctions {
-            logger: None,
-            allocateMemory: None,
-            freeMemory: None,
-            stepFinished: None,
-            componentEnvironment: std::ptr::null_mut(),
-        };
-        // A name with a NUL byte is no name: fmi2Instantiate refuses NULL.
-        let name = CString::new(name).ok();
-        let guid = CString::new(crate::fmi2::variables::guid()).ok();
-        let ptr = |s: &Option<CString>| s.as_ref().map_or(std::ptr::null(), |s| s.as_ptr());
-        // SAFETY: NUL-terminated strings (or NULL) and a callback structure that outlive the
-        // call.
-        let c = unsafe {
-            fmi2Instantiate(
-                ptr(&name),
-                FMI2_CO_SIMULATION,
-                ptr(&guid),
-                std::ptr::null(),
-                &cb,
-                FMI2_FALSE,
-                FMI2_FALSE,
-            )
-        };
+        Self::puma_of(name, &Table::puma())
+    }
+
+    /// [`Fmu::puma`] of the PUMA FMU with the variable table `table` (another number of pair
+    /// slots: [`Table::puma_with_pairs`]).
+    pub fn puma_of(name: &str, table: &Table) -> Result<Self, DriveError> {
+        let c = instantiate(name, table.guid());
         // SAFETY: `c` is NULL or what fmi2Instantiate returned, owned by nobody else.
-        let fmu = unsafe { Self::from_raw(c, &Table::puma()) }?;
+        let fmu = unsafe { Self::from_raw(c, table) }?;
         fmu.initialize()?;
         Ok(fmu)
     }
@@ -458,6 +535,13 @@ mod tests {
         want.extend((1..=3).map(|i| format!("p1[{i}]")));
         want.extend((1..=3).map(|i| format!("p2[{i}]")));
         want.extend(["force", "damping_scale", "inertia_scale"].map(String::from));
+        for k in 1..=table.pair_slots() {
+            want.extend(["distance", "signed_distance"].map(|f| format!("pair[{k}].{f}")));
+            for f in ["normal", "p1", "p2"] {
+                want.extend((1..=3).map(|i| format!("pair[{k}].{f}[{i}]")));
+            }
+            want.extend((1..=12).map(|i| format!("pair[{k}].jd[{i}]")));
+        }
         assert_eq!(names, want);
     }
 
@@ -482,11 +566,62 @@ mod tests {
             o.repulsion.damping_scale,
             o.repulsion.inertia_scale,
         ]);
-        assert_eq!(s.real_outputs(&Table::puma()).unwrap(), want);
+        assert_eq!(
+            s.real_outputs(&Table::puma_with_pairs(0).unwrap()).unwrap(),
+            want
+        );
         let by_name = |n: &str| variables().into_iter().find(|v| v.name == n).unwrap();
         assert_eq!(s.value(&by_name("arm2.q[2]")), Some(q2[1]));
         assert_eq!(s.value(&by_name("link1")), Some(o.link1.into()));
         assert_eq!(s.value(&by_name("k1")), None);
+        // The slots read as the flat layout the FMU's pair outputs follow, an empty slot
+        // included (only the first of 8 pairs is within a tiny reach).
+        let table = Table::puma_with_pairs(8).unwrap();
+        let layout = *table.pairs().unwrap();
+        for reach in [0.3, 1e-9] {
+            let ranked = crate::guard::pairs::closest_pairs_within(&model, &mut data, 8, reach)
+                .unwrap()
+                .clone();
+            let mut flat = vec![0.0; ranked.flat_len(8)];
+            let n = ranked.write_flat(8, &mut flat).unwrap();
+            // The tiny reach leaves slots empty (only pairs tied with the closest enter).
+            assert!(
+                n >= 1 && (reach > 1e-3 || n < 8),
+                "{n} pairs within {reach}"
+            );
+            let s = s.with_pairs(&table, &ranked);
+            assert_eq!(s.value(&by_name_in(&table, "pair_count")), Some(n as f64));
+            for (i, slot) in flat.chunks(layout.stride - 2).enumerate() {
+                let got: Vec<f64> = table
+                    .variables()
+                    .iter()
+                    .filter(|v| v.signal.kind == Kind::Real)
+                    .filter(|v| {
+                        (v.vr as usize)
+                            .checked_sub(layout.first)
+                            .map(|d| d / layout.stride)
+                            == Some(i)
+                    })
+                    .map(|v| s.value(v).unwrap())
+                    .collect();
+                assert_eq!(got, slot, "slot {i}, reach {reach}");
+                let link = |f: &str| s.value(&by_name_in(&table, &format!("pair[{}].{f}", i + 1)));
+                let want = ranked
+                    .pairs()
+                    .get(i)
+                    .map_or([0.0; 2], |p| [p.link1.into(), p.link2.into()]);
+                assert_eq!([link("link1"), link("link2")], want.map(Some));
+            }
+        }
+    }
+
+    fn by_name_in(table: &Table, name: &str) -> Variable {
+        table
+            .variables()
+            .iter()
+            .find(|v| v.name == name)
+            .unwrap()
+            .clone()
     }
 
     #[test]
@@ -501,7 +636,11 @@ mod tests {
             fmu.sample_into(k as f64 * 0.02, 0.02, &u, &mut y).unwrap();
             let [q1, dq1, q2, dq2] = &u;
             let o = guard::step(&model, &mut data, 0.02, q1, dq1, q2, dq2).unwrap();
-            let want = Sample::of_step(slices(&u), &o).real_outputs(&Table::puma());
+            let want = Sample::of_step(slices(&u), &o).real_outputs_after(
+                &Table::puma(),
+                &model,
+                &mut data,
+            );
             assert_eq!(y, want.unwrap(), "t = {t}");
         }
         let short = [vec![0.0; 5], vec![0.0; 6], vec![0.0; 6], vec![0.0; 6]];

@@ -26,7 +26,8 @@ fn run(model: &Model, seed: u64) -> Vec<Output> {
 /// Every output as the FMU's Real outputs (the table's order) and `ddf`, the filter state the
 /// next step builds on, as bits.
 fn bits(outs: &[Output]) -> Vec<u64> {
-    let table = Table::puma();
+    // The outputs a step returns (the pair slots are ranked from a workspace, not an output).
+    let table = Table::puma_with_pairs(0).unwrap();
     outs.iter()
         .flat_map(|o| {
             let mut v = Sample::of_step([&[]; 4], o).real_outputs(&table).unwrap();

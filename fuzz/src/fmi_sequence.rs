@@ -5,7 +5,7 @@
 use crate::input::{dist3, finite, Input};
 use dual_arm_guard::fmi2::functions::*;
 use dual_arm_guard::fmi2::types::*;
-use dual_arm_guard::fmi2::variables::{guid, variables, Causality, Kind, VARIABLE_COUNT};
+use dual_arm_guard::fmi2::variables::{guid, variables, Causality, Kind, Table};
 use std::ffi::{c_void, CString};
 use std::ptr;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -184,7 +184,8 @@ fn run_fmi2(data: &[u8]) {
         let pick_vr = |inp: &mut Input, pool: &[u32]| -> u32 {
             match inp.u8() {
                 0..=219 => pool[inp.u8() as usize % pool.len()],
-                220..=239 => VARIABLE_COUNT as u32 + inp.u8() as u32 % 4,
+                // Just past the table: unknown.
+                220..=239 => Table::puma().variable_count() as u32 + inp.u8() as u32 % 4,
                 _ => inp.u32(),
             }
         };
@@ -686,6 +687,7 @@ pub fn run_fmi3(data: &[u8]) {
     });
     let vr = |name: &str| table.vr(name).expect("a PUMA variable");
     let (vr_d, vr_f, vr_cap) = (vr("distance"), vr("force"), vr("force_cap"));
+    let time = fmi3::time_vr(table.fmi());
     let mut slots: [Option<Slot3>; 2] = [None, None];
     let mut times = [0.0f64; 2];
     for _ in 0..96 {
@@ -703,8 +705,8 @@ pub fn run_fmi3(data: &[u8]) {
         let pick = |inp: &mut Input, pool: &[(u32, usize)]| -> (u32, usize) {
             match inp.u8() {
                 0..=199 => pool[inp.u8() as usize % pool.len()],
-                200..=219 => (inp.u8() as u32 % 64, 1),
-                220..=229 => (64, 1),
+                200..=219 => (inp.u8() as u32 % time, 1),
+                220..=229 => (time, 1),
                 _ => (inp.u32(), 1),
             }
         };
@@ -943,7 +945,7 @@ pub fn run_fmi3(data: &[u8]) {
                 // SAFETY: NULL or a live state of this instance.
                 let s = unsafe { fmi3::fmi3SetFMUState(f.c, st) };
                 if s == OK {
-                    let (_, t) = get_f64(f.c, &[(64, 1)]);
+                    let (_, t) = get_f64(f.c, &[(time, 1)]);
                     times[k] = t.first().copied().unwrap_or(0.0);
                 }
                 s

@@ -3,7 +3,7 @@
 <fmiModelDescription
   fmiVersion="3.0"
   modelName="DualArmGuard"
-  instantiationToken="{f7ec0743-9500-00de-9bd6-5cdf4cf93d53}"
+  instantiationToken="{9f231b91-f924-c106-07e7-e95ca7c62953}"
   description="Mutual collision guard for two PUMA 560 arms: joint torque corrections from a virtual impedance on the arms' minimum distance"
   version="0.1.0"
   generationTool="dual-arm-guard 0.1.0"
@@ -34,6 +34,7 @@
     <Unit name="m"><BaseUnit m="1"/></Unit>
     <Unit name="N"><BaseUnit kg="1" m="1" s="-2"/></Unit>
     <Unit name="1"><BaseUnit/></Unit>
+    <Unit name="m/rad"><BaseUnit m="1" rad="-1"/></Unit>
   </UnitDefinitions>
   <TypeDefinitions>
     <Float64Type name="Angle" unit="rad" displayUnit="deg"/>
@@ -45,6 +46,7 @@
     <Float64Type name="Length" unit="m"/>
     <Float64Type name="Force" unit="N"/>
     <Float64Type name="Ratio" unit="1"/>
+    <Float64Type name="DistancePerAngle" unit="m/rad"/>
   </TypeDefinitions>
   <LogCategories>
     <Category name="logEvents" description="Collision and joint-limit flags switching on or off"/>
@@ -54,7 +56,7 @@
   </LogCategories>
   <DefaultExperiment startTime="0" stopTime="10" stepSize="0.001"/>
   <ModelVariables>
-    <Float64 name="time" valueReference="64" description="Simulation time" causality="independent" variability="continuous"/>
+    <Float64 name="time" valueReference="165" description="Simulation time" causality="independent" variability="continuous"/>
     <Float64 name="arm1.q" valueReference="0" description="Joint angle of arm 1, joints 1 to 6" causality="input" variability="continuous" declaredType="Angle" start="0 0 0 0 0 0">
       <Dimension start="6"/>
     </Float64>
@@ -101,6 +103,71 @@
     <Float64 name="damping_scale" valueReference="61" description="Factor in [0, 1] the damper and inertia terms were scaled by to keep the sampled loop stable (1 = the paper's law unchanged)" causality="output" variability="continuous" declaredType="Ratio"/>
     <Float64 name="inertia_scale" valueReference="62" description="Further factor in [0, 1] on the inertia term, keeping its added mass below mass_ratio_limit times the effective mass" causality="output" variability="continuous" declaredType="Ratio"/>
     <Int32 name="blended_pairs" valueReference="63" description="Link pairs sharing the force: 1 unless another pair is within 12 mm of the closest" causality="output" variability="discrete"/>
+    <Int32 name="pair_count" valueReference="64" description="How many of the pair[k] slots hold a pair: the body pairs within d0 of the minimum distance, at most the FMU's number of slots (cargo fmu --pairs K)" causality="output" variability="discrete"/>
+    <Float64 name="pair[1].distance" valueReference="65" description="Closest pair 1 (ranked by distance, then by penetration depth, then by pair index): distance between its bodies; 0 in contact; 1.7976931348623157e308 when the slot is empty (see pair_count)" causality="output" variability="continuous" declaredType="Length"/>
+    <Float64 name="pair[1].signed_distance" valueReference="66" description="Closest pair 1: the distance apart, minus the penetration depth in contact (the quantity pair[1].jd is the gradient of); 1.7976931348623157e308 when the slot is empty" causality="output" variability="continuous" declaredType="Length"/>
+    <Float64 name="pair[1].normal" valueReference="67" description="Closest pair 1: unit normal from its arm-1 side towards its arm-2 side, in contact the direction of least penetration (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Ratio">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[1].p1" valueReference="70" description="Closest pair 1: witness point on the arm-1 side (in contact the deepest point), world frame (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Length">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[1].p2" valueReference="73" description="Closest pair 1: witness point on the arm-2 side, world frame (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Length">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[1].jd" valueReference="76" description="Closest pair 1: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot); columns 1 to 6: arm 1's joints, 7 to 12: arm 2's" causality="output" variability="continuous" declaredType="DistancePerAngle">
+      <Dimension start="12"/>
+    </Float64>
+    <Int32 name="pair[1].link1" valueReference="88" description="Closest pair 1: link of its arm-1 side, numbered as link1 (0 for an obstacle or an empty slot)" causality="output" variability="discrete"/>
+    <Int32 name="pair[1].link2" valueReference="89" description="Closest pair 1: link of its arm-2 side, numbered as link2 (0 for an obstacle or an empty slot)" causality="output" variability="discrete"/>
+    <Float64 name="pair[2].distance" valueReference="90" description="Closest pair 2 (ranked by distance, then by penetration depth, then by pair index): distance between its bodies; 0 in contact; 1.7976931348623157e308 when the slot is empty (see pair_count)" causality="output" variability="continuous" declaredType="Length"/>
+    <Float64 name="pair[2].signed_distance" valueReference="91" description="Closest pair 2: the distance apart, minus the penetration depth in contact (the quantity pair[2].jd is the gradient of); 1.7976931348623157e308 when the slot is empty" causality="output" variability="continuous" declaredType="Length"/>
+    <Float64 name="pair[2].normal" valueReference="92" description="Closest pair 2: unit normal from its arm-1 side towards its arm-2 side, in contact the direction of least penetration (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Ratio">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[2].p1" valueReference="95" description="Closest pair 2: witness point on the arm-1 side (in contact the deepest point), world frame (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Length">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[2].p2" valueReference="98" description="Closest pair 2: witness point on the arm-2 side, world frame (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Length">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[2].jd" valueReference="101" description="Closest pair 2: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot); columns 1 to 6: arm 1's joints, 7 to 12: arm 2's" causality="output" variability="continuous" declaredType="DistancePerAngle">
+      <Dimension start="12"/>
+    </Float64>
+    <Int32 name="pair[2].link1" valueReference="113" description="Closest pair 2: link of its arm-1 side, numbered as link1 (0 for an obstacle or an empty slot)" causality="output" variability="discrete"/>
+    <Int32 name="pair[2].link2" valueReference="114" description="Closest pair 2: link of its arm-2 side, numbered as link2 (0 for an obstacle or an empty slot)" causality="output" variability="discrete"/>
+    <Float64 name="pair[3].distance" valueReference="115" description="Closest pair 3 (ranked by distance, then by penetration depth, then by pair index): distance between its bodies; 0 in contact; 1.7976931348623157e308 when the slot is empty (see pair_count)" causality="output" variability="continuous" declaredType="Length"/>
+    <Float64 name="pair[3].signed_distance" valueReference="116" description="Closest pair 3: the distance apart, minus the penetration depth in contact (the quantity pair[3].jd is the gradient of); 1.7976931348623157e308 when the slot is empty" causality="output" variability="continuous" declaredType="Length"/>
+    <Float64 name="pair[3].normal" valueReference="117" description="Closest pair 3: unit normal from its arm-1 side towards its arm-2 side, in contact the direction of least penetration (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Ratio">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[3].p1" valueReference="120" description="Closest pair 3: witness point on the arm-1 side (in contact the deepest point), world frame (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Length">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[3].p2" valueReference="123" description="Closest pair 3: witness point on the arm-2 side, world frame (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Length">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[3].jd" valueReference="126" description="Closest pair 3: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot); columns 1 to 6: arm 1's joints, 7 to 12: arm 2's" causality="output" variability="continuous" declaredType="DistancePerAngle">
+      <Dimension start="12"/>
+    </Float64>
+    <Int32 name="pair[3].link1" valueReference="138" description="Closest pair 3: link of its arm-1 side, numbered as link1 (0 for an obstacle or an empty slot)" causality="output" variability="discrete"/>
+    <Int32 name="pair[3].link2" valueReference="139" description="Closest pair 3: link of its arm-2 side, numbered as link2 (0 for an obstacle or an empty slot)" causality="output" variability="discrete"/>
+    <Float64 name="pair[4].distance" valueReference="140" description="Closest pair 4 (ranked by distance, then by penetration depth, then by pair index): distance between its bodies; 0 in contact; 1.7976931348623157e308 when the slot is empty (see pair_count)" causality="output" variability="continuous" declaredType="Length"/>
+    <Float64 name="pair[4].signed_distance" valueReference="141" description="Closest pair 4: the distance apart, minus the penetration depth in contact (the quantity pair[4].jd is the gradient of); 1.7976931348623157e308 when the slot is empty" causality="output" variability="continuous" declaredType="Length"/>
+    <Float64 name="pair[4].normal" valueReference="142" description="Closest pair 4: unit normal from its arm-1 side towards its arm-2 side, in contact the direction of least penetration (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Ratio">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[4].p1" valueReference="145" description="Closest pair 4: witness point on the arm-1 side (in contact the deepest point), world frame (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Length">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[4].p2" valueReference="148" description="Closest pair 4: witness point on the arm-2 side, world frame (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Length">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[4].jd" valueReference="151" description="Closest pair 4: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot); columns 1 to 6: arm 1's joints, 7 to 12: arm 2's" causality="output" variability="continuous" declaredType="DistancePerAngle">
+      <Dimension start="12"/>
+    </Float64>
+    <Int32 name="pair[4].link1" valueReference="163" description="Closest pair 4: link of its arm-1 side, numbered as link1 (0 for an obstacle or an empty slot)" causality="output" variability="discrete"/>
+    <Int32 name="pair[4].link2" valueReference="164" description="Closest pair 4: link of its arm-2 side, numbered as link2 (0 for an obstacle or an empty slot)" causality="output" variability="discrete"/>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="24" dependencies=""/>
@@ -117,6 +184,39 @@
     <Output valueReference="61" dependencies=""/>
     <Output valueReference="62" dependencies=""/>
     <Output valueReference="63" dependencies=""/>
+    <Output valueReference="64" dependencies=""/>
+    <Output valueReference="65" dependencies=""/>
+    <Output valueReference="66" dependencies=""/>
+    <Output valueReference="67" dependencies=""/>
+    <Output valueReference="70" dependencies=""/>
+    <Output valueReference="73" dependencies=""/>
+    <Output valueReference="76" dependencies=""/>
+    <Output valueReference="88" dependencies=""/>
+    <Output valueReference="89" dependencies=""/>
+    <Output valueReference="90" dependencies=""/>
+    <Output valueReference="91" dependencies=""/>
+    <Output valueReference="92" dependencies=""/>
+    <Output valueReference="95" dependencies=""/>
+    <Output valueReference="98" dependencies=""/>
+    <Output valueReference="101" dependencies=""/>
+    <Output valueReference="113" dependencies=""/>
+    <Output valueReference="114" dependencies=""/>
+    <Output valueReference="115" dependencies=""/>
+    <Output valueReference="116" dependencies=""/>
+    <Output valueReference="117" dependencies=""/>
+    <Output valueReference="120" dependencies=""/>
+    <Output valueReference="123" dependencies=""/>
+    <Output valueReference="126" dependencies=""/>
+    <Output valueReference="138" dependencies=""/>
+    <Output valueReference="139" dependencies=""/>
+    <Output valueReference="140" dependencies=""/>
+    <Output valueReference="141" dependencies=""/>
+    <Output valueReference="142" dependencies=""/>
+    <Output valueReference="145" dependencies=""/>
+    <Output valueReference="148" dependencies=""/>
+    <Output valueReference="151" dependencies=""/>
+    <Output valueReference="163" dependencies=""/>
+    <Output valueReference="164" dependencies=""/>
     <InitialUnknown valueReference="24"/>
     <InitialUnknown valueReference="30"/>
     <InitialUnknown valueReference="36"/>
@@ -131,5 +231,38 @@
     <InitialUnknown valueReference="61"/>
     <InitialUnknown valueReference="62"/>
     <InitialUnknown valueReference="63"/>
+    <InitialUnknown valueReference="64"/>
+    <InitialUnknown valueReference="65"/>
+    <InitialUnknown valueReference="66"/>
+    <InitialUnknown valueReference="67"/>
+    <InitialUnknown valueReference="70"/>
+    <InitialUnknown valueReference="73"/>
+    <InitialUnknown valueReference="76"/>
+    <InitialUnknown valueReference="88"/>
+    <InitialUnknown valueReference="89"/>
+    <InitialUnknown valueReference="90"/>
+    <InitialUnknown valueReference="91"/>
+    <InitialUnknown valueReference="92"/>
+    <InitialUnknown valueReference="95"/>
+    <InitialUnknown valueReference="98"/>
+    <InitialUnknown valueReference="101"/>
+    <InitialUnknown valueReference="113"/>
+    <InitialUnknown valueReference="114"/>
+    <InitialUnknown valueReference="115"/>
+    <InitialUnknown valueReference="116"/>
+    <InitialUnknown valueReference="117"/>
+    <InitialUnknown valueReference="120"/>
+    <InitialUnknown valueReference="123"/>
+    <InitialUnknown valueReference="126"/>
+    <InitialUnknown valueReference="138"/>
+    <InitialUnknown valueReference="139"/>
+    <InitialUnknown valueReference="140"/>
+    <InitialUnknown valueReference="141"/>
+    <InitialUnknown valueReference="142"/>
+    <InitialUnknown valueReference="145"/>
+    <InitialUnknown valueReference="148"/>
+    <InitialUnknown valueReference="151"/>
+    <InitialUnknown valueReference="163"/>
+    <InitialUnknown valueReference="164"/>
   </ModelStructure>
 </fmiModelDescription>

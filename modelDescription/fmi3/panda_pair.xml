@@ -3,7 +3,7 @@
 <fmiModelDescription
   fmiVersion="3.0"
   modelName="panda_pair"
-  instantiationToken="{964cffcc-42b0-a46b-7ebd-1b1bef6f3126}"
+  instantiationToken="{6cc0db32-e78e-2ce1-4908-255e789e2f0a}"
   description="Mutual collision guard for the robot cell 'panda_pair' (arm 1: 7 joints, arm 2: 7 joints): joint torque corrections from a virtual impedance on the minimum distance"
   version="0.1.0"
   generationTool="dual-arm-guard 0.1.0"
@@ -34,6 +34,7 @@
     <Unit name="m"><BaseUnit m="1"/></Unit>
     <Unit name="N"><BaseUnit kg="1" m="1" s="-2"/></Unit>
     <Unit name="1"><BaseUnit/></Unit>
+    <Unit name="m/rad"><BaseUnit m="1" rad="-1"/></Unit>
   </UnitDefinitions>
   <TypeDefinitions>
     <Float64Type name="Angle" unit="rad" displayUnit="deg"/>
@@ -45,6 +46,7 @@
     <Float64Type name="Length" unit="m"/>
     <Float64Type name="Force" unit="N"/>
     <Float64Type name="Ratio" unit="1"/>
+    <Float64Type name="DistancePerAngle" unit="m/rad"/>
   </TypeDefinitions>
   <LogCategories>
     <Category name="logEvents" description="Collision and joint-limit flags switching on or off"/>
@@ -54,7 +56,7 @@
   </LogCategories>
   <DefaultExperiment startTime="0" stopTime="10" stepSize="0.001"/>
   <ModelVariables>
-    <Float64 name="time" valueReference="78" description="Simulation time" causality="independent" variability="continuous"/>
+    <Float64 name="time" valueReference="187" description="Simulation time" causality="independent" variability="continuous"/>
     <Float64 name="arm1.q" valueReference="0" description="Joint angle of arm 1, joints 1 = panda_joint1, 2 = panda_joint2, 3 = panda_joint3, 4 = panda_joint4, 5 = panda_joint5, 6 = panda_joint6, 7 = panda_joint7" causality="input" variability="continuous" declaredType="Angle" start="0 0 0 0 0 0 0">
       <Dimension start="7"/>
     </Float64>
@@ -109,6 +111,71 @@
     <Float64 name="damping_scale" valueReference="75" description="Factor in [0, 1] the damper and inertia terms were scaled by to keep the sampled loop stable (1 = the paper's law unchanged)" causality="output" variability="continuous" declaredType="Ratio"/>
     <Float64 name="inertia_scale" valueReference="76" description="Further factor in [0, 1] on the inertia term, keeping its added mass below mass_ratio_limit times the effective mass" causality="output" variability="continuous" declaredType="Ratio"/>
     <Int32 name="blended_pairs" valueReference="77" description="Link pairs sharing the force: 1 unless another pair is within 12 mm of the closest" causality="output" variability="discrete"/>
+    <Int32 name="pair_count" valueReference="78" description="How many of the pair[k] slots hold a pair: the body pairs within d0 of the minimum distance, at most the FMU's number of slots (cargo fmu --pairs K)" causality="output" variability="discrete"/>
+    <Float64 name="pair[1].distance" valueReference="79" description="Closest pair 1 (ranked by distance, then by penetration depth, then by pair index): distance between its bodies; 0 in contact; 1.7976931348623157e308 when the slot is empty (see pair_count)" causality="output" variability="continuous" declaredType="Length"/>
+    <Float64 name="pair[1].signed_distance" valueReference="80" description="Closest pair 1: the distance apart, minus the penetration depth in contact (the quantity pair[1].jd is the gradient of); 1.7976931348623157e308 when the slot is empty" causality="output" variability="continuous" declaredType="Length"/>
+    <Float64 name="pair[1].normal" valueReference="81" description="Closest pair 1: unit normal from its arm-1 side towards its arm-2 side, in contact the direction of least penetration (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Ratio">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[1].p1" valueReference="84" description="Closest pair 1: witness point on the arm-1 side (in contact the deepest point), world frame (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Length">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[1].p2" valueReference="87" description="Closest pair 1: witness point on the arm-2 side, world frame (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Length">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[1].jd" valueReference="90" description="Closest pair 1: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot); columns 1 to 7: arm 1's joints, 8 to 14: arm 2's" causality="output" variability="continuous" declaredType="DistancePerAngle">
+      <Dimension start="14"/>
+    </Float64>
+    <Int32 name="pair[1].link1" valueReference="104" description="Closest pair 1: link of its arm-1 side, numbered as link1 (0 for an obstacle or an empty slot): 1 = panda_link1, 2 = panda_link2, 3 = panda_link3, 4 = panda_link4, 5 = panda_link5, 6 = panda_link6, 7 = panda_link7, 8 = panda_hand, 9 = panda_leftfinger, 10 = panda_rightfinger" causality="output" variability="discrete"/>
+    <Int32 name="pair[1].link2" valueReference="105" description="Closest pair 1: link of its arm-2 side, numbered as link2 (0 for an obstacle or an empty slot): 1 = panda_link1, 2 = panda_link2, 3 = panda_link3, 4 = panda_link4, 5 = panda_link5, 6 = panda_link6, 7 = panda_link7, 8 = panda_hand, 9 = panda_leftfinger, 10 = panda_rightfinger" causality="output" variability="discrete"/>
+    <Float64 name="pair[2].distance" valueReference="106" description="Closest pair 2 (ranked by distance, then by penetration depth, then by pair index): distance between its bodies; 0 in contact; 1.7976931348623157e308 when the slot is empty (see pair_count)" causality="output" variability="continuous" declaredType="Length"/>
+    <Float64 name="pair[2].signed_distance" valueReference="107" description="Closest pair 2: the distance apart, minus the penetration depth in contact (the quantity pair[2].jd is the gradient of); 1.7976931348623157e308 when the slot is empty" causality="output" variability="continuous" declaredType="Length"/>
+    <Float64 name="pair[2].normal" valueReference="108" description="Closest pair 2: unit normal from its arm-1 side towards its arm-2 side, in contact the direction of least penetration (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Ratio">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[2].p1" valueReference="111" description="Closest pair 2: witness point on the arm-1 side (in contact the deepest point), world frame (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Length">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[2].p2" valueReference="114" description="Closest pair 2: witness point on the arm-2 side, world frame (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Length">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[2].jd" valueReference="117" description="Closest pair 2: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot); columns 1 to 7: arm 1's joints, 8 to 14: arm 2's" causality="output" variability="continuous" declaredType="DistancePerAngle">
+      <Dimension start="14"/>
+    </Float64>
+    <Int32 name="pair[2].link1" valueReference="131" description="Closest pair 2: link of its arm-1 side, numbered as link1 (0 for an obstacle or an empty slot): 1 = panda_link1, 2 = panda_link2, 3 = panda_link3, 4 = panda_link4, 5 = panda_link5, 6 = panda_link6, 7 = panda_link7, 8 = panda_hand, 9 = panda_leftfinger, 10 = panda_rightfinger" causality="output" variability="discrete"/>
+    <Int32 name="pair[2].link2" valueReference="132" description="Closest pair 2: link of its arm-2 side, numbered as link2 (0 for an obstacle or an empty slot): 1 = panda_link1, 2 = panda_link2, 3 = panda_link3, 4 = panda_link4, 5 = panda_link5, 6 = panda_link6, 7 = panda_link7, 8 = panda_hand, 9 = panda_leftfinger, 10 = panda_rightfinger" causality="output" variability="discrete"/>
+    <Float64 name="pair[3].distance" valueReference="133" description="Closest pair 3 (ranked by distance, then by penetration depth, then by pair index): distance between its bodies; 0 in contact; 1.7976931348623157e308 when the slot is empty (see pair_count)" causality="output" variability="continuous" declaredType="Length"/>
+    <Float64 name="pair[3].signed_distance" valueReference="134" description="Closest pair 3: the distance apart, minus the penetration depth in contact (the quantity pair[3].jd is the gradient of); 1.7976931348623157e308 when the slot is empty" causality="output" variability="continuous" declaredType="Length"/>
+    <Float64 name="pair[3].normal" valueReference="135" description="Closest pair 3: unit normal from its arm-1 side towards its arm-2 side, in contact the direction of least penetration (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Ratio">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[3].p1" valueReference="138" description="Closest pair 3: witness point on the arm-1 side (in contact the deepest point), world frame (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Length">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[3].p2" valueReference="141" description="Closest pair 3: witness point on the arm-2 side, world frame (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Length">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[3].jd" valueReference="144" description="Closest pair 3: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot); columns 1 to 7: arm 1's joints, 8 to 14: arm 2's" causality="output" variability="continuous" declaredType="DistancePerAngle">
+      <Dimension start="14"/>
+    </Float64>
+    <Int32 name="pair[3].link1" valueReference="158" description="Closest pair 3: link of its arm-1 side, numbered as link1 (0 for an obstacle or an empty slot): 1 = panda_link1, 2 = panda_link2, 3 = panda_link3, 4 = panda_link4, 5 = panda_link5, 6 = panda_link6, 7 = panda_link7, 8 = panda_hand, 9 = panda_leftfinger, 10 = panda_rightfinger" causality="output" variability="discrete"/>
+    <Int32 name="pair[3].link2" valueReference="159" description="Closest pair 3: link of its arm-2 side, numbered as link2 (0 for an obstacle or an empty slot): 1 = panda_link1, 2 = panda_link2, 3 = panda_link3, 4 = panda_link4, 5 = panda_link5, 6 = panda_link6, 7 = panda_link7, 8 = panda_hand, 9 = panda_leftfinger, 10 = panda_rightfinger" causality="output" variability="discrete"/>
+    <Float64 name="pair[4].distance" valueReference="160" description="Closest pair 4 (ranked by distance, then by penetration depth, then by pair index): distance between its bodies; 0 in contact; 1.7976931348623157e308 when the slot is empty (see pair_count)" causality="output" variability="continuous" declaredType="Length"/>
+    <Float64 name="pair[4].signed_distance" valueReference="161" description="Closest pair 4: the distance apart, minus the penetration depth in contact (the quantity pair[4].jd is the gradient of); 1.7976931348623157e308 when the slot is empty" causality="output" variability="continuous" declaredType="Length"/>
+    <Float64 name="pair[4].normal" valueReference="162" description="Closest pair 4: unit normal from its arm-1 side towards its arm-2 side, in contact the direction of least penetration (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Ratio">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[4].p1" valueReference="165" description="Closest pair 4: witness point on the arm-1 side (in contact the deepest point), world frame (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Length">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[4].p2" valueReference="168" description="Closest pair 4: witness point on the arm-2 side, world frame (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Length">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[4].jd" valueReference="171" description="Closest pair 4: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot); columns 1 to 7: arm 1's joints, 8 to 14: arm 2's" causality="output" variability="continuous" declaredType="DistancePerAngle">
+      <Dimension start="14"/>
+    </Float64>
+    <Int32 name="pair[4].link1" valueReference="185" description="Closest pair 4: link of its arm-1 side, numbered as link1 (0 for an obstacle or an empty slot): 1 = panda_link1, 2 = panda_link2, 3 = panda_link3, 4 = panda_link4, 5 = panda_link5, 6 = panda_link6, 7 = panda_link7, 8 = panda_hand, 9 = panda_leftfinger, 10 = panda_rightfinger" causality="output" variability="discrete"/>
+    <Int32 name="pair[4].link2" valueReference="186" description="Closest pair 4: link of its arm-2 side, numbered as link2 (0 for an obstacle or an empty slot): 1 = panda_link1, 2 = panda_link2, 3 = panda_link3, 4 = panda_link4, 5 = panda_link5, 6 = panda_link6, 7 = panda_link7, 8 = panda_hand, 9 = panda_leftfinger, 10 = panda_rightfinger" causality="output" variability="discrete"/>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="28" dependencies=""/>
@@ -125,6 +192,39 @@
     <Output valueReference="75" dependencies=""/>
     <Output valueReference="76" dependencies=""/>
     <Output valueReference="77" dependencies=""/>
+    <Output valueReference="78" dependencies=""/>
+    <Output valueReference="79" dependencies=""/>
+    <Output valueReference="80" dependencies=""/>
+    <Output valueReference="81" dependencies=""/>
+    <Output valueReference="84" dependencies=""/>
+    <Output valueReference="87" dependencies=""/>
+    <Output valueReference="90" dependencies=""/>
+    <Output valueReference="104" dependencies=""/>
+    <Output valueReference="105" dependencies=""/>
+    <Output valueReference="106" dependencies=""/>
+    <Output valueReference="107" dependencies=""/>
+    <Output valueReference="108" dependencies=""/>
+    <Output valueReference="111" dependencies=""/>
+    <Output valueReference="114" dependencies=""/>
+    <Output valueReference="117" dependencies=""/>
+    <Output valueReference="131" dependencies=""/>
+    <Output valueReference="132" dependencies=""/>
+    <Output valueReference="133" dependencies=""/>
+    <Output valueReference="134" dependencies=""/>
+    <Output valueReference="135" dependencies=""/>
+    <Output valueReference="138" dependencies=""/>
+    <Output valueReference="141" dependencies=""/>
+    <Output valueReference="144" dependencies=""/>
+    <Output valueReference="158" dependencies=""/>
+    <Output valueReference="159" dependencies=""/>
+    <Output valueReference="160" dependencies=""/>
+    <Output valueReference="161" dependencies=""/>
+    <Output valueReference="162" dependencies=""/>
+    <Output valueReference="165" dependencies=""/>
+    <Output valueReference="168" dependencies=""/>
+    <Output valueReference="171" dependencies=""/>
+    <Output valueReference="185" dependencies=""/>
+    <Output valueReference="186" dependencies=""/>
     <InitialUnknown valueReference="28"/>
     <InitialUnknown valueReference="35"/>
     <InitialUnknown valueReference="42"/>
@@ -139,5 +239,38 @@
     <InitialUnknown valueReference="75"/>
     <InitialUnknown valueReference="76"/>
     <InitialUnknown valueReference="77"/>
+    <InitialUnknown valueReference="78"/>
+    <InitialUnknown valueReference="79"/>
+    <InitialUnknown valueReference="80"/>
+    <InitialUnknown valueReference="81"/>
+    <InitialUnknown valueReference="84"/>
+    <InitialUnknown valueReference="87"/>
+    <InitialUnknown valueReference="90"/>
+    <InitialUnknown valueReference="104"/>
+    <InitialUnknown valueReference="105"/>
+    <InitialUnknown valueReference="106"/>
+    <InitialUnknown valueReference="107"/>
+    <InitialUnknown valueReference="108"/>
+    <InitialUnknown valueReference="111"/>
+    <InitialUnknown valueReference="114"/>
+    <InitialUnknown valueReference="117"/>
+    <InitialUnknown valueReference="131"/>
+    <InitialUnknown valueReference="132"/>
+    <InitialUnknown valueReference="133"/>
+    <InitialUnknown valueReference="134"/>
+    <InitialUnknown valueReference="135"/>
+    <InitialUnknown valueReference="138"/>
+    <InitialUnknown valueReference="141"/>
+    <InitialUnknown valueReference="144"/>
+    <InitialUnknown valueReference="158"/>
+    <InitialUnknown valueReference="159"/>
+    <InitialUnknown valueReference="160"/>
+    <InitialUnknown valueReference="161"/>
+    <InitialUnknown valueReference="162"/>
+    <InitialUnknown valueReference="165"/>
+    <InitialUnknown valueReference="168"/>
+    <InitialUnknown valueReference="171"/>
+    <InitialUnknown valueReference="185"/>
+    <InitialUnknown valueReference="186"/>
   </ModelStructure>
 </fmiModelDescription>

@@ -3,7 +3,7 @@
 <fmiModelDescription
   fmiVersion="3.0"
   modelName="ur5_pair"
-  instantiationToken="{3bcdc848-75ef-e552-a7a1-22cdd963b61f}"
+  instantiationToken="{96161826-6222-4cba-aef1-abaa1ba9c061}"
   description="Mutual collision guard for the robot cell 'ur5_pair' (arm 1: 6 joints, arm 2: 6 joints, 1 fixed obstacle): joint torque corrections from a virtual impedance on the minimum distance"
   version="0.1.0"
   generationTool="dual-arm-guard 0.1.0"
@@ -34,6 +34,7 @@
     <Unit name="m"><BaseUnit m="1"/></Unit>
     <Unit name="N"><BaseUnit kg="1" m="1" s="-2"/></Unit>
     <Unit name="1"><BaseUnit/></Unit>
+    <Unit name="m/rad"><BaseUnit m="1" rad="-1"/></Unit>
   </UnitDefinitions>
   <TypeDefinitions>
     <Float64Type name="Angle" unit="rad" displayUnit="deg"/>
@@ -45,6 +46,7 @@
     <Float64Type name="Length" unit="m"/>
     <Float64Type name="Force" unit="N"/>
     <Float64Type name="Ratio" unit="1"/>
+    <Float64Type name="DistancePerAngle" unit="m/rad"/>
   </TypeDefinitions>
   <LogCategories>
     <Category name="logEvents" description="Collision and joint-limit flags switching on or off"/>
@@ -54,7 +56,7 @@
   </LogCategories>
   <DefaultExperiment startTime="0" stopTime="10" stepSize="0.001"/>
   <ModelVariables>
-    <Float64 name="time" valueReference="72" description="Simulation time" causality="independent" variability="continuous"/>
+    <Float64 name="time" valueReference="173" description="Simulation time" causality="independent" variability="continuous"/>
     <Float64 name="arm1.q" valueReference="0" description="Joint angle of arm 1, joints 1 = shoulder_pan_joint, 2 = shoulder_lift_joint, 3 = elbow_joint, 4 = wrist_1_joint, 5 = wrist_2_joint, 6 = wrist_3_joint" causality="input" variability="continuous" declaredType="Angle" start="0 0 0 0 0 0">
       <Dimension start="6"/>
     </Float64>
@@ -109,6 +111,71 @@
     <Float64 name="damping_scale" valueReference="69" description="Factor in [0, 1] the damper and inertia terms were scaled by to keep the sampled loop stable (1 = the paper's law unchanged)" causality="output" variability="continuous" declaredType="Ratio"/>
     <Float64 name="inertia_scale" valueReference="70" description="Further factor in [0, 1] on the inertia term, keeping its added mass below mass_ratio_limit times the effective mass" causality="output" variability="continuous" declaredType="Ratio"/>
     <Int32 name="blended_pairs" valueReference="71" description="Link pairs sharing the force: 1 unless another pair is within 12 mm of the closest" causality="output" variability="discrete"/>
+    <Int32 name="pair_count" valueReference="72" description="How many of the pair[k] slots hold a pair: the body pairs within d0 of the minimum distance, at most the FMU's number of slots (cargo fmu --pairs K)" causality="output" variability="discrete"/>
+    <Float64 name="pair[1].distance" valueReference="73" description="Closest pair 1 (ranked by distance, then by penetration depth, then by pair index): distance between its bodies; 0 in contact; 1.7976931348623157e308 when the slot is empty (see pair_count)" causality="output" variability="continuous" declaredType="Length"/>
+    <Float64 name="pair[1].signed_distance" valueReference="74" description="Closest pair 1: the distance apart, minus the penetration depth in contact (the quantity pair[1].jd is the gradient of); 1.7976931348623157e308 when the slot is empty" causality="output" variability="continuous" declaredType="Length"/>
+    <Float64 name="pair[1].normal" valueReference="75" description="Closest pair 1: unit normal from its arm-1 side towards its arm-2 side, in contact the direction of least penetration (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Ratio">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[1].p1" valueReference="78" description="Closest pair 1: witness point on the arm-1 side (in contact the deepest point), world frame (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Length">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[1].p2" valueReference="81" description="Closest pair 1: witness point on the arm-2 side, world frame (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Length">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[1].jd" valueReference="84" description="Closest pair 1: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot); columns 1 to 6: arm 1's joints, 7 to 12: arm 2's" causality="output" variability="continuous" declaredType="DistancePerAngle">
+      <Dimension start="12"/>
+    </Float64>
+    <Int32 name="pair[1].link1" valueReference="96" description="Closest pair 1: link of its arm-1 side, numbered as link1 (0 for an obstacle or an empty slot): 1 = shoulder_link, 2 = upper_arm_link, 3 = forearm_link, 4 = wrist_1_link, 5 = wrist_2_link, 6 = wrist_3_link, 7 = ee_link" causality="output" variability="discrete"/>
+    <Int32 name="pair[1].link2" valueReference="97" description="Closest pair 1: link of its arm-2 side, numbered as link2 (0 for an obstacle or an empty slot): 1 = shoulder_link, 2 = upper_arm_link, 3 = forearm_link, 4 = wrist_1_link, 5 = wrist_2_link, 6 = wrist_3_link, 7 = ee_link" causality="output" variability="discrete"/>
+    <Float64 name="pair[2].distance" valueReference="98" description="Closest pair 2 (ranked by distance, then by penetration depth, then by pair index): distance between its bodies; 0 in contact; 1.7976931348623157e308 when the slot is empty (see pair_count)" causality="output" variability="continuous" declaredType="Length"/>
+    <Float64 name="pair[2].signed_distance" valueReference="99" description="Closest pair 2: the distance apart, minus the penetration depth in contact (the quantity pair[2].jd is the gradient of); 1.7976931348623157e308 when the slot is empty" causality="output" variability="continuous" declaredType="Length"/>
+    <Float64 name="pair[2].normal" valueReference="100" description="Closest pair 2: unit normal from its arm-1 side towards its arm-2 side, in contact the direction of least penetration (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Ratio">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[2].p1" valueReference="103" description="Closest pair 2: witness point on the arm-1 side (in contact the deepest point), world frame (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Length">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[2].p2" valueReference="106" description="Closest pair 2: witness point on the arm-2 side, world frame (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Length">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[2].jd" valueReference="109" description="Closest pair 2: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot); columns 1 to 6: arm 1's joints, 7 to 12: arm 2's" causality="output" variability="continuous" declaredType="DistancePerAngle">
+      <Dimension start="12"/>
+    </Float64>
+    <Int32 name="pair[2].link1" valueReference="121" description="Closest pair 2: link of its arm-1 side, numbered as link1 (0 for an obstacle or an empty slot): 1 = shoulder_link, 2 = upper_arm_link, 3 = forearm_link, 4 = wrist_1_link, 5 = wrist_2_link, 6 = wrist_3_link, 7 = ee_link" causality="output" variability="discrete"/>
+    <Int32 name="pair[2].link2" valueReference="122" description="Closest pair 2: link of its arm-2 side, numbered as link2 (0 for an obstacle or an empty slot): 1 = shoulder_link, 2 = upper_arm_link, 3 = forearm_link, 4 = wrist_1_link, 5 = wrist_2_link, 6 = wrist_3_link, 7 = ee_link" causality="output" variability="discrete"/>
+    <Float64 name="pair[3].distance" valueReference="123" description="Closest pair 3 (ranked by distance, then by penetration depth, then by pair index): distance between its bodies; 0 in contact; 1.7976931348623157e308 when the slot is empty (see pair_count)" causality="output" variability="continuous" declaredType="Length"/>
+    <Float64 name="pair[3].signed_distance" valueReference="124" description="Closest pair 3: the distance apart, minus the penetration depth in contact (the quantity pair[3].jd is the gradient of); 1.7976931348623157e308 when the slot is empty" causality="output" variability="continuous" declaredType="Length"/>
+    <Float64 name="pair[3].normal" valueReference="125" description="Closest pair 3: unit normal from its arm-1 side towards its arm-2 side, in contact the direction of least penetration (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Ratio">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[3].p1" valueReference="128" description="Closest pair 3: witness point on the arm-1 side (in contact the deepest point), world frame (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Length">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[3].p2" valueReference="131" description="Closest pair 3: witness point on the arm-2 side, world frame (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Length">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[3].jd" valueReference="134" description="Closest pair 3: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot); columns 1 to 6: arm 1's joints, 7 to 12: arm 2's" causality="output" variability="continuous" declaredType="DistancePerAngle">
+      <Dimension start="12"/>
+    </Float64>
+    <Int32 name="pair[3].link1" valueReference="146" description="Closest pair 3: link of its arm-1 side, numbered as link1 (0 for an obstacle or an empty slot): 1 = shoulder_link, 2 = upper_arm_link, 3 = forearm_link, 4 = wrist_1_link, 5 = wrist_2_link, 6 = wrist_3_link, 7 = ee_link" causality="output" variability="discrete"/>
+    <Int32 name="pair[3].link2" valueReference="147" description="Closest pair 3: link of its arm-2 side, numbered as link2 (0 for an obstacle or an empty slot): 1 = shoulder_link, 2 = upper_arm_link, 3 = forearm_link, 4 = wrist_1_link, 5 = wrist_2_link, 6 = wrist_3_link, 7 = ee_link" causality="output" variability="discrete"/>
+    <Float64 name="pair[4].distance" valueReference="148" description="Closest pair 4 (ranked by distance, then by penetration depth, then by pair index): distance between its bodies; 0 in contact; 1.7976931348623157e308 when the slot is empty (see pair_count)" causality="output" variability="continuous" declaredType="Length"/>
+    <Float64 name="pair[4].signed_distance" valueReference="149" description="Closest pair 4: the distance apart, minus the penetration depth in contact (the quantity pair[4].jd is the gradient of); 1.7976931348623157e308 when the slot is empty" causality="output" variability="continuous" declaredType="Length"/>
+    <Float64 name="pair[4].normal" valueReference="150" description="Closest pair 4: unit normal from its arm-1 side towards its arm-2 side, in contact the direction of least penetration (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Ratio">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[4].p1" valueReference="153" description="Closest pair 4: witness point on the arm-1 side (in contact the deepest point), world frame (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Length">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[4].p2" valueReference="156" description="Closest pair 4: witness point on the arm-2 side, world frame (0 in an empty slot) (x, y, z)" causality="output" variability="continuous" declaredType="Length">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="pair[4].jd" valueReference="159" description="Closest pair 4: distance Jacobian row J_d = [-n' J1(p1), n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot); columns 1 to 6: arm 1's joints, 7 to 12: arm 2's" causality="output" variability="continuous" declaredType="DistancePerAngle">
+      <Dimension start="12"/>
+    </Float64>
+    <Int32 name="pair[4].link1" valueReference="171" description="Closest pair 4: link of its arm-1 side, numbered as link1 (0 for an obstacle or an empty slot): 1 = shoulder_link, 2 = upper_arm_link, 3 = forearm_link, 4 = wrist_1_link, 5 = wrist_2_link, 6 = wrist_3_link, 7 = ee_link" causality="output" variability="discrete"/>
+    <Int32 name="pair[4].link2" valueReference="172" description="Closest pair 4: link of its arm-2 side, numbered as link2 (0 for an obstacle or an empty slot): 1 = shoulder_link, 2 = upper_arm_link, 3 = forearm_link, 4 = wrist_1_link, 5 = wrist_2_link, 6 = wrist_3_link, 7 = ee_link" causality="output" variability="discrete"/>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="24" dependencies=""/>
@@ -125,6 +192,39 @@
     <Output valueReference="69" dependencies=""/>
     <Output valueReference="70" dependencies=""/>
     <Output valueReference="71" dependencies=""/>
+    <Output valueReference="72" dependencies=""/>
+    <Output valueReference="73" dependencies=""/>
+    <Output valueReference="74" dependencies=""/>
+    <Output valueReference="75" dependencies=""/>
+    <Output valueReference="78" dependencies=""/>
+    <Output valueReference="81" dependencies=""/>
+    <Output valueReference="84" dependencies=""/>
+    <Output valueReference="96" dependencies=""/>
+    <Output valueReference="97" dependencies=""/>
+    <Output valueReference="98" dependencies=""/>
+    <Output valueReference="99" dependencies=""/>
+    <Output valueReference="100" dependencies=""/>
+    <Output valueReference="103" dependencies=""/>
+    <Output valueReference="106" dependencies=""/>
+    <Output valueReference="109" dependencies=""/>
+    <Output valueReference="121" dependencies=""/>
+    <Output valueReference="122" dependencies=""/>
+    <Output valueReference="123" dependencies=""/>
+    <Output valueReference="124" dependencies=""/>
+    <Output valueReference="125" dependencies=""/>
+    <Output valueReference="128" dependencies=""/>
+    <Output valueReference="131" dependencies=""/>
+    <Output valueReference="134" dependencies=""/>
+    <Output valueReference="146" dependencies=""/>
+    <Output valueReference="147" dependencies=""/>
+    <Output valueReference="148" dependencies=""/>
+    <Output valueReference="149" dependencies=""/>
+    <Output valueReference="150" dependencies=""/>
+    <Output valueReference="153" dependencies=""/>
+    <Output valueReference="156" dependencies=""/>
+    <Output valueReference="159" dependencies=""/>
+    <Output valueReference="171" dependencies=""/>
+    <Output valueReference="172" dependencies=""/>
     <InitialUnknown valueReference="24"/>
     <InitialUnknown valueReference="30"/>
     <InitialUnknown valueReference="36"/>
@@ -139,5 +239,38 @@
     <InitialUnknown valueReference="69"/>
     <InitialUnknown valueReference="70"/>
     <InitialUnknown valueReference="71"/>
+    <InitialUnknown valueReference="72"/>
+    <InitialUnknown valueReference="73"/>
+    <InitialUnknown valueReference="74"/>
+    <InitialUnknown valueReference="75"/>
+    <InitialUnknown valueReference="78"/>
+    <InitialUnknown valueReference="81"/>
+    <InitialUnknown valueReference="84"/>
+    <InitialUnknown valueReference="96"/>
+    <InitialUnknown valueReference="97"/>
+    <InitialUnknown valueReference="98"/>
+    <InitialUnknown valueReference="99"/>
+    <InitialUnknown valueReference="100"/>
+    <InitialUnknown valueReference="103"/>
+    <InitialUnknown valueReference="106"/>
+    <InitialUnknown valueReference="109"/>
+    <InitialUnknown valueReference="121"/>
+    <InitialUnknown valueReference="122"/>
+    <InitialUnknown valueReference="123"/>
+    <InitialUnknown valueReference="124"/>
+    <InitialUnknown valueReference="125"/>
+    <InitialUnknown valueReference="128"/>
+    <InitialUnknown valueReference="131"/>
+    <InitialUnknown valueReference="134"/>
+    <InitialUnknown valueReference="146"/>
+    <InitialUnknown valueReference="147"/>
+    <InitialUnknown valueReference="148"/>
+    <InitialUnknown valueReference="149"/>
+    <InitialUnknown valueReference="150"/>
+    <InitialUnknown valueReference="153"/>
+    <InitialUnknown valueReference="156"/>
+    <InitialUnknown valueReference="159"/>
+    <InitialUnknown valueReference="171"/>
+    <InitialUnknown valueReference="172"/>
   </ModelStructure>
 </fmiModelDescription>

@@ -1,6 +1,7 @@
 """dual_arm_guard: the mutual collision guard for two robot arms, from Python.
 
 * :class:`Guard` — the guard (the PUMA 560 pair, or a cell file's arms): ``step``, ``reset``,
+  ``closest_pairs`` (the k closest pairs with their distance Jacobians, for QP controllers),
   ``distance_batch`` (many configurations, multithreaded in Rust), ``check_trajectory``.
 * :func:`simulate` — one closed-loop run of the co-simulation harness (the code
   ``cargo paper --rust`` runs) with overrides, as arrays; :class:`Simulator` reuses one world
@@ -35,6 +36,12 @@ def _vector(x, name):
     return a.astype(np.float64, copy=False).tolist()
 
 
+def _count(x, name):
+    if isinstance(x, bool) or not isinstance(x, (int, np.integer)) or x < 0:
+        raise ValueError(f"{name} must be a whole number >= 0, got {x!r}")
+    return int(x)
+
+
 def _matrix(x, name):
     a = _real(x, name)
     if a.ndim != 2:
@@ -54,24 +61,47 @@ class Guard(_native.Guard):
     def __new__(cls, cell=None, **config):
         return super().__new__(cls, None if cell is None else str(cell), **config)
 
-    def step(self, q1, dq1, q2, dq2, dt):
+    def step(self, q1, dq1, q2, dq2, dt, pairs=0):
         """One control sample ``dt`` s after the previous one; returns a dict: ``dtau1``,
         ``dtau2`` (arrays, N·m), ``distance``, ``distance_rate``, ``p1``, ``p2``, ``normal``,
         ``link1``/``link2`` (and their ``_name``), ``body1``/``body2``, ``owner1``/``owner2``,
         ``force``, ``collision``, ``penetration_depth``, ``limit_warning``, ``gjk_calls``,
-        ``blended_pairs``."""
+        ``blended_pairs``; with ``pairs=k`` also ``pairs``, the step's ``k`` closest pairs
+        (see :meth:`closest_pairs`)."""
         return super().step(
             _vector(q1, "q1"), _vector(dq1, "dq1"), _vector(q2, "q2"), _vector(dq2, "dq2"),
-            float(dt),
+            float(dt), _count(pairs, "pairs"),
         )
 
-    def distance_batch(self, Q1, Q2, mode="hierarchical", threads=None):
+    def closest_pairs(self, k=4, reach=None):
+        """The ``k`` closest body pairs of the last step, within ``reach`` (m, default ``d0``)
+        of the minimum distance, closest first (in contact deepest first): a list of dicts
+        with the CLI's keys — ``d``, ``signed_distance`` (``-depth`` in contact), ``depth``,
+        ``collision``, ``normal`` (side 1 to side 2), ``p1``, ``p2``, ``link1_name``,
+        ``link2_name``, ``link1``, ``link2``, ``pair``, ``body1``, ``body2``, ``owner1``,
+        ``owner2`` — and ``jd``, the distance Jacobian row (n1 + n2,), so that the rate of
+        ``signed_distance`` is ``jd @ np.concatenate([dq1, dq2])``: the constraint row of a
+        velocity damper ``jd @ dq >= -xi (d - d_s) / (d_i - d_s)``."""
+        return super().closest_pairs(
+            _count(k, "k"), None if reach is None else float(reach)
+        )
+
+    def distance_batch(self, Q1, Q2, mode="hierarchical", threads=None, pairs=0):
         """Minimum distance of every row of ``Q1`` (N, n1) against the same row of ``Q2``
         (N, n2). Returns arrays: ``distance`` (N,), ``p1``, ``p2``, ``normal`` (N, 3),
         ``link1``, ``link2``, ``body1``, ``body2``, ``owner1``, ``owner2`` (0 arm 1, 1 arm 2,
         2 obstacle), ``pair``, ``collision``, ``gjk_calls``, and ``body_names[owner][body]``.
-        Runs on ``threads`` threads (default: every core); the answer does not depend on it."""
-        return super().distance_batch(_matrix(Q1, "Q1"), _matrix(Q2, "Q2"), mode, threads)
+        With ``pairs=k`` also ``pairs``, each row's ``k`` closest pairs (as
+        :meth:`closest_pairs` ranks them) as arrays: ``count`` (N,), ``distance``,
+        ``signed_distance`` (N, k), ``normal``, ``p1``, ``p2`` (N, k, 3), ``jd``
+        (N, k, n1 + n2), ``pair``, ``link1``, ``link2``, ``body1``, ``body2``, ``owner1``,
+        ``owner2`` (N, k); an empty slot has ``pair`` -1, distances of
+        ``np.finfo(float).max`` and zeros, as the FMU's slots (``k`` beyond the model's pair
+        count is that count). Runs on ``threads`` threads (default: every core); the answer
+        does not depend on it."""
+        return super().distance_batch(
+            _matrix(Q1, "Q1"), _matrix(Q2, "Q2"), mode, threads, _count(pairs, "pairs")
+        )
 
     def check_trajectory(self, Q1, Q2, margin, t=None, mode="hierarchical", threads=None):
         """Along a trajectory (rows of ``Q1``, ``Q2``; times ``t``, default the row index):

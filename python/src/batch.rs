@@ -4,8 +4,9 @@
 //! whatever the thread count or the order.
 
 use crate::{no_panic, owner_name, value_error};
+use dual_arm_guard::guard::pairs::{closest_pairs, FLAT_HEAD};
 use dual_arm_guard::guard::{self, Data, DistanceMode, Model, Owner, Separation};
-use numpy::ndarray::Array2;
+use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -85,28 +86,79 @@ pub fn thread_count(threads: Option<usize>) -> PyResult<usize> {
     }
 }
 
-/// Every row's separation.
+/// Every row's separation, and its closest pairs when asked for.
 pub struct Batch {
     pub seps: Vec<Separation>,
+    pub pairs: Option<Pairs>,
 }
 
-/// The rows' separations on `threads` threads; the first failing row's error (by row index,
-/// so the message does not depend on the threads either).
-pub fn run(model: &Model, rows: &Rows<'_>, mode: DistanceMode, threads: usize) -> PyResult<Batch> {
+/// The `k` closest pairs of every row: `flat` holds row `i`'s slots at `i k stride`, in
+/// [`dual_arm_guard::guard::pairs::ClosestPairs::write_flat`]'s layout (`d, σ, n, p1, p2, jd`; empty slots `d = σ = f64::MAX`
+/// and zeros); `meta` the slots' `pair, link1, link2, body1, body2, owner1, owner2` (−1 and
+/// zeros when empty); `count` how many slots of the row hold a pair.
+pub struct Pairs {
+    k: usize,
+    width: usize,
+    flat: Vec<f64>,
+    meta: Vec<[i64; META]>,
+    count: Vec<i64>,
+}
+
+const META: usize = 7;
+
+impl Pairs {
+    fn stride(&self) -> usize {
+        FLAT_HEAD + self.width
+    }
+}
+
+/// The meta of an empty slot.
+const EMPTY: [i64; META] = [-1, 0, 0, 0, 0, 0, 0];
+
+/// The rows' separations (and with `k > 0` their `k` closest pairs, ranked after each row's
+/// query on its thread's workspace) on `threads` threads; the first failing row's error (by
+/// row index, so the message does not depend on the threads either).
+pub fn run(
+    model: &Model,
+    rows: &Rows<'_>,
+    mode: DistanceMode,
+    threads: usize,
+    k: usize,
+) -> PyResult<Batch> {
     let n = rows.n;
+    let width = model.dof(0) + model.dof(1);
+    let stride = FLAT_HEAD + width;
     let mut slots: Vec<Option<Separation>> = vec![None; n];
+    let mut flat = vec![0.0; n * k * stride];
+    let mut meta = vec![EMPTY; n * k];
+    let mut count = vec![0i64; if k > 0 { n } else { 0 }];
     let threads = threads.clamp(1, n.max(1));
     let block = n.div_ceil(threads).max(1);
+    // Every thread gets its rows' share of each output (empty shares when k = 0).
+    let share = |len: usize| (len / n.max(1)) * block;
+    let (fb, mb, cb) = (
+        share(flat.len()).max(1),
+        share(meta.len()).max(1),
+        share(count.len()).max(1),
+    );
+    let mut flat_chunks = flat.chunks_mut(fb);
+    let mut meta_chunks = meta.chunks_mut(mb);
+    let mut count_chunks = count.chunks_mut(cb);
     let errors: Vec<PyResult<()>> = std::thread::scope(|s| {
         let handles: Vec<_> = slots
             .chunks_mut(block)
             .enumerate()
             .map(|(c, out)| {
+                let flat = flat_chunks.next().unwrap_or_default();
+                let meta = meta_chunks.next().unwrap_or_default();
+                let count = count_chunks.next().unwrap_or_default();
                 s.spawn(move || {
                     no_panic(|| {
                         let mut data = Data::new(model);
-                        for (k, sep) in out.iter_mut().enumerate() {
-                            let i = c * block + k;
+                        data.reserve_pairs(k);
+                        for (r, sep) in out.iter_mut().enumerate() {
+                            let i = c * block + r;
+                            let row_error = |e: guard::Error| value_error(format!("row {i}: {e}"));
                             *sep = Some(
                                 guard::distance_only(
                                     model,
@@ -115,8 +167,29 @@ pub fn run(model: &Model, rows: &Rows<'_>, mode: DistanceMode, threads: usize) -
                                     rows.row(1, i),
                                     mode,
                                 )
-                                .map_err(|e| value_error(format!("row {i}: {e}")))?,
+                                .map_err(row_error)?,
                             );
+                            if k == 0 {
+                                continue;
+                            }
+                            let ranked = closest_pairs(model, &mut data, k).map_err(row_error)?;
+                            let at = r * k;
+                            count[r] = ranked
+                                .write_flat(k, &mut flat[at * stride..(at + k) * stride])
+                                .map_err(row_error)? as i64;
+                            for (slot, m) in meta[at..at + k].iter_mut().enumerate() {
+                                *m = ranked.pairs().get(slot).map_or(EMPTY, |p| {
+                                    [
+                                        p.pair as i64,
+                                        p.link1.into(),
+                                        p.link2.into(),
+                                        p.body1 as i64,
+                                        p.body2 as i64,
+                                        owner_code(p.owner1),
+                                        owner_code(p.owner2),
+                                    ]
+                                });
+                            }
                         }
                         Ok(())
                     })
@@ -140,7 +213,14 @@ pub fn run(model: &Model, rows: &Rows<'_>, mode: DistanceMode, threads: usize) -
     }
     let seps = slots.into_iter().flatten().collect::<Vec<_>>();
     debug_assert_eq!(seps.len(), n);
-    Ok(Batch { seps })
+    let pairs = (k > 0).then_some(Pairs {
+        k,
+        width,
+        flat,
+        meta,
+        count,
+    });
+    Ok(Batch { seps, pairs })
 }
 
 fn owner_code(o: Owner) -> i64 {
@@ -148,6 +228,47 @@ fn owner_code(o: Owner) -> i64 {
         Owner::Arm1 => 0,
         Owner::Arm2 => 1,
         Owner::Obstacle => 2,
+    }
+}
+
+impl Pairs {
+    /// `distance_batch`'s `pairs` entry for `n` rows: `count` (N,); `distance`,
+    /// `signed_distance` (N, k); `normal`, `p1`, `p2` (N, k, 3); `jd` (N, k, n1 + n2);
+    /// `pair`, `link1`, `link2`, `body1`, `body2`, `owner1`, `owner2` (N, k; `pair` −1 in an
+    /// empty slot, whose distances are `f64::MAX`, as in the FMU's slots).
+    fn into_dict<'py>(self, py: Python<'py>, n: usize) -> PyResult<Bound<'py, PyDict>> {
+        let (k, stride) = (self.k, self.stride());
+        let d = PyDict::new(py);
+        d.set_item("count", PyArray1::from_vec(py, self.count))?;
+        let slots = || self.flat.chunks_exact(stride);
+        for (key, at) in [("distance", 0), ("signed_distance", 1)] {
+            let v: Vec<f64> = slots().map(|s| s[at]).collect();
+            let a = Array2::from_shape_vec((n, k), v).map_err(value_error)?;
+            d.set_item(key, a.into_pyarray(py))?;
+        }
+        for (key, at, len) in [
+            ("normal", 2, 3),
+            ("p1", 5, 3),
+            ("p2", 8, 3),
+            ("jd", FLAT_HEAD, self.width),
+        ] {
+            let v: Vec<f64> = slots()
+                .flat_map(|s| s[at..at + len].iter().copied())
+                .collect();
+            let a = Array3::from_shape_vec((n, k, len), v).map_err(value_error)?;
+            d.set_item(key, a.into_pyarray(py))?;
+        }
+        for (c, key) in [
+            "pair", "link1", "link2", "body1", "body2", "owner1", "owner2",
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let v: Vec<i64> = self.meta.iter().map(|m| m[c]).collect();
+            let a = Array2::from_shape_vec((n, k), v).map_err(value_error)?;
+            d.set_item(key, a.into_pyarray(py))?;
+        }
+        Ok(d)
     }
 }
 
@@ -204,7 +325,9 @@ impl Batch {
             })
             .collect();
         d.set_item("body_names", names)?;
-        // Where the "pairs" work's top-k closest pairs (and their Jacobians) will be added.
+        if let Some(p) = self.pairs {
+            d.set_item("pairs", p.into_dict(py, n)?)?;
+        }
         Ok(d)
     }
 

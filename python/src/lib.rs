@@ -10,11 +10,12 @@ mod batch;
 mod config;
 mod simulate;
 
+use dual_arm_guard::guard::pairs::{closest_pairs, closest_pairs_within};
 use dual_arm_guard::guard::{self, Data, DistanceMode, Model, Output, Owner};
 use numpy::{PyArray1, PyReadonlyArray2};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyList};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// Runs `f`, turning a panic into a `RuntimeError` so that it never reaches the interpreter
@@ -140,7 +141,10 @@ impl Guard {
     }
 
     /// One control sample `dt` seconds after the previous one: the torque corrections and the
-    /// rest of the output as a dict (see the README).
+    /// rest of the output as a dict (see the README); with `pairs = k > 0` also `"pairs"`, the
+    /// step's `k` closest pairs (see `closest_pairs`).
+    #[pyo3(signature = (q1, dq1, q2, dq2, dt, pairs=0))]
+    #[allow(clippy::too_many_arguments)]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
@@ -149,6 +153,7 @@ impl Guard {
         q2: Vec<f64>,
         dq2: Vec<f64>,
         dt: f64,
+        pairs: usize,
     ) -> PyResult<Bound<'py, PyDict>> {
         let Self {
             model, data, dtau, ..
@@ -157,13 +162,34 @@ impl Guard {
         let out = no_panic(|| {
             guard::step_into(model, data, dt, &q1, &dq1, &q2, &dq2, t1, t2).map_err(value_error)
         })?;
-        output_dict(py, model, &out, t1, t2)
+        let d = output_dict(py, model, &out, t1, t2)?;
+        if pairs > 0 {
+            d.set_item("pairs", pairs_list(py, model, data, pairs, None)?)?;
+        }
+        Ok(d)
     }
 
-    /// `distance_batch(Q1, Q2, mode="hierarchical", threads=None)`: the minimum distance of
-    /// every row `(Q1[i], Q2[i])`, computed on `threads` threads (default: every core) with one
-    /// workspace each; the result does not depend on the thread count.
-    #[pyo3(signature = (q1, q2, mode="hierarchical", threads=None))]
+    /// `closest_pairs(k=4, reach=None)`: the `k` closest body pairs of the last step, within
+    /// `reach` (default `d0`) of the minimum distance, closest first (in contact deepest first),
+    /// each a dict with the CLI's keys: `d`, `signed_distance`, `depth`, `collision`,
+    /// `normal`, `p1`, `p2`, `link1_name`, `link2_name`, `link1`, `link2`, `pair`, `body1`,
+    /// `body2`, `owner1`, `owner2` and `jd`, the distance Jacobian row (n1 + n2 values) with
+    /// `d(signed_distance)/dt = jd @ [dq1; dq2]`.
+    #[pyo3(signature = (k=4, reach=None))]
+    fn closest_pairs<'py>(
+        &mut self,
+        py: Python<'py>,
+        k: usize,
+        reach: Option<f64>,
+    ) -> PyResult<Bound<'py, PyList>> {
+        pairs_list(py, &self.model, &mut self.data, k, reach)
+    }
+
+    /// `distance_batch(Q1, Q2, mode="hierarchical", threads=None, pairs=0)`: the minimum
+    /// distance of every row `(Q1[i], Q2[i])`, computed on `threads` threads (default: every
+    /// core) with one workspace each; the result does not depend on the thread count. With
+    /// `pairs = k > 0` also each row's `k` closest pairs, as arrays (see `Batch::into_dict`).
+    #[pyo3(signature = (q1, q2, mode="hierarchical", threads=None, pairs=0))]
     fn distance_batch<'py>(
         &self,
         py: Python<'py>,
@@ -171,12 +197,15 @@ impl Guard {
         q2: PyReadonlyArray2<'py, f64>,
         mode: &str,
         threads: Option<usize>,
+        pairs: usize,
     ) -> PyResult<Bound<'py, PyDict>> {
         let mode = mode_of(mode)?;
         let rows = batch::Rows::new(&self.model, &q1, &q2)?;
         let threads = batch::thread_count(threads)?;
         let model = &self.model;
-        let result = py.detach(|| no_panic(|| batch::run(model, &rows, mode, threads)))?;
+        // More slots than pairs would be empty in every row.
+        let k = pairs.min(model.pair_count());
+        let result = py.detach(|| no_panic(|| batch::run(model, &rows, mode, threads, k)))?;
         result.into_dict(py, model)
     }
 
@@ -208,7 +237,7 @@ impl Guard {
         };
         let threads = batch::thread_count(threads)?;
         let model = &self.model;
-        let result = py.detach(|| no_panic(|| batch::run(model, &rows, mode, threads)))?;
+        let result = py.detach(|| no_panic(|| batch::run(model, &rows, mode, threads, 0)))?;
         result.check_dict(py, model, margin, times.as_deref())
     }
 }
@@ -244,9 +273,48 @@ fn output_dict<'py>(
     d.set_item("limit_bits2", o.limit_bits2)?;
     d.set_item("gjk_calls", o.gjk_calls)?;
     d.set_item("blended_pairs", o.blended_pairs)?;
-    // The top-k closest pairs with their distance Jacobians (the "pairs" work) join here as a
-    // "pairs" entry once the Rust API reports them.
     Ok(d)
+}
+
+/// The `k` closest pairs of the last query on `data` (within `reach`, default `d0`), as a
+/// list of dicts with the CLI's keys.
+fn pairs_list<'py>(
+    py: Python<'py>,
+    model: &Model,
+    data: &mut Data,
+    k: usize,
+    reach: Option<f64>,
+) -> PyResult<Bound<'py, PyList>> {
+    let ranked = no_panic(|| {
+        match reach {
+            Some(r) => closest_pairs_within(model, data, k, r),
+            None => closest_pairs(model, data, k),
+        }
+        .map_err(value_error)
+    })?;
+    let list = PyList::empty(py);
+    for (i, p) in ranked.pairs().iter().enumerate() {
+        let d = PyDict::new(py);
+        d.set_item("d", p.distance)?;
+        d.set_item("signed_distance", p.signed_distance)?;
+        d.set_item("depth", p.depth)?;
+        d.set_item("collision", p.collision)?;
+        d.set_item("normal", p.normal.as_slice().to_vec())?;
+        d.set_item("p1", p.p1.as_slice().to_vec())?;
+        d.set_item("p2", p.p2.as_slice().to_vec())?;
+        d.set_item("link1_name", model.body_name(p.owner1, p.body1))?;
+        d.set_item("link2_name", model.body_name(p.owner2, p.body2))?;
+        d.set_item("link1", p.link1)?;
+        d.set_item("link2", p.link2)?;
+        d.set_item("pair", p.pair)?;
+        d.set_item("body1", p.body1)?;
+        d.set_item("body2", p.body2)?;
+        d.set_item("owner1", owner_name(p.owner1))?;
+        d.set_item("owner2", owner_name(p.owner2))?;
+        d.set_item("jd", PyArray1::from_slice(py, ranked.jacobian(i)))?;
+        list.append(d)?;
+    }
+    Ok(list)
 }
 
 #[pymodule]

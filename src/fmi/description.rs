@@ -204,7 +204,7 @@ impl Variables {
 /// Units a model may use, with their exponents of the SI base units kg, m, s and of rad, for
 /// `UnitDefinitions` (which lists those the model uses, in this order). The last one is only
 /// used by cells with prismatic joints (whose angles, rates and torques are m, m/s and N).
-pub const UNITS: [(&str, [i32; 4]); 10] = [
+pub const UNITS: [(&str, [i32; 4]); 11] = [
     ("rad", [0, 0, 0, 1]),
     ("s", [0, 0, 1, 0]),
     ("rad/s", [0, 0, -1, 1]),
@@ -214,6 +214,7 @@ pub const UNITS: [(&str, [i32; 4]); 10] = [
     ("m", [0, 1, 0, 0]),
     ("N", [1, 1, -2, 0]),
     ("1", [0, 0, 0, 0]),
+    ("m/rad", [0, 1, 0, -1]),
     ("m/s", [0, 1, -1, 0]),
 ];
 

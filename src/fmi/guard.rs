@@ -12,11 +12,13 @@ use super::registry::{Made, Registration, Request, Resources};
 use super::resources::{load_cell, load_cell_from_dir};
 use super::state::Phase;
 use super::variables::{
-    is_tunable, Causality, Kind, Role, Signal, Table, CELL_BASE_ROLES, DEFAULT_CONFIG,
+    is_tunable, Causality, CellTables, Kind, PairLayout, Role, Signal, Table, CELL_BASE_ROLES,
+    DEFAULT_CONFIG, MAX_FMU_PAIRS,
 };
 use super::{Refusal, Status, Version};
 use crate::cell::CellSpec;
 use crate::geometry::gjk::WarmStart;
+use crate::guard::pairs::{closest_pairs, ClosestPairs};
 use crate::guard::warm::{self, WARM_START_BYTES};
 use crate::guard::{self, Data, GuardConfig, ImpedanceState, Model, Output};
 use crate::robot::chain::Pose;
@@ -200,6 +202,29 @@ impl Values {
         self.set_flag(Role::LimitWarning, o.limit_warning);
     }
 
+    /// Writes the ranked pairs into the `pair[k]` slots of `layout` (empty slots as
+    /// [`ClosestPairs::write_flat`] leaves them: inactive).
+    fn write_pairs(&mut self, layout: &PairLayout, ranked: &ClosestPairs) {
+        let w = layout.width;
+        for i in 0..layout.k {
+            let at = layout.first + i * layout.stride;
+            let (Some(slot), Some(links)) = (
+                self.real.get_mut(at..at + PairLayout::JD + w),
+                self.integer
+                    .get_mut(at + PairLayout::JD + w..at + PairLayout::JD + w + 2),
+            ) else {
+                continue;
+            };
+            ranked.write_slot(i, slot);
+            let p = ranked.pairs().get(i);
+            links[0] = p.map_or(0, |p| i32::from(p.link1));
+            links[1] = p.map_or(0, |p| i32::from(p.link2));
+        }
+        if let Some(n) = self.integer.get_mut(layout.count) {
+            *n = ranked.len().min(layout.k) as i32;
+        }
+    }
+
     fn flag(&self, role: Role) -> bool {
         self.table
             .range(role)
@@ -227,7 +252,9 @@ impl Guard {
             Some(spec) => Model::from_cell_with(spec, config, v.bases(spec)),
         }
         .map_err(|e| Refusal::error(format!("parameters rejected: {e}")))?;
-        let data = Data::new(&model);
+        let mut data = Data::new(&model);
+        // So that ranking the pair slots never allocates in a step.
+        data.reserve_pairs(v.table().pair_slots());
         Ok(Self { model, data })
     }
 
@@ -335,6 +362,9 @@ pub struct GuardFmu {
     token: String,
     /// The serialized-state tag of that version.
     tag: &'static [u8; 7],
+    /// The `pair[k]` slots do not yet hold the last step's pairs: they are ranked when first
+    /// read (or saved), so a master that does not read them pays nothing for them.
+    pairs_stale: bool,
 }
 
 impl GuardFmu {
@@ -353,7 +383,42 @@ impl GuardFmu {
             retuned: false,
             token,
             tag,
+            pairs_stale: false,
         }
+    }
+
+    /// Ranks the last step's closest pairs into the `pair[k]` slots if they are stale. The
+    /// ranking is a function of the step's configuration alone and changes nothing the next
+    /// step uses, so when it runs does not change any value. Allocates nothing (the workspace
+    /// reserved room for the slots).
+    fn ensure_pairs(&mut self) {
+        if !std::mem::take(&mut self.pairs_stale) {
+            return;
+        }
+        let (Some(layout), Some(g)) = (self.values.table().pairs().copied(), self.guard.as_mut())
+        else {
+            return;
+        };
+        match closest_pairs(&g.model, &mut g.data, layout.k) {
+            Ok(ranked) => self.values.write_pairs(&layout, ranked),
+            // No step to rank (cannot follow a successful step): the slots say so.
+            Err(_) => self.values.write_pairs(&layout, &ClosestPairs::default()),
+        }
+    }
+
+    /// After a step: the slots hold an older step's pairs until [`GuardFmu::ensure_pairs`];
+    /// after a refused one they are emptied (no pairs of a configuration the guard refused).
+    fn stepped<T>(&mut self, r: Result<T, Refusal>) -> Result<T, Refusal> {
+        match &r {
+            Ok(_) => self.pairs_stale = true,
+            Err(_) => {
+                if let Some(layout) = self.values.table().pairs().copied() {
+                    self.values.write_pairs(&layout, &ClosestPairs::default());
+                }
+                self.pairs_stale = false;
+            }
+        }
+        r
     }
 
     /// The variable table.
@@ -383,7 +448,7 @@ impl GuardFmu {
         g.data.reset();
         let stepped = g.step(&mut self.values, INIT_DT, false);
         self.guard = Some(g);
-        stepped?;
+        self.stepped(stepped)?;
         self.dirty = false;
         Ok(())
     }
@@ -423,6 +488,12 @@ impl GuardFmu {
             Self::resolve(self.values.table(), core.version, vr, kind, function)?;
         }
         self.refresh_initial_outputs(core)?;
+        // The slots come after every other variable.
+        if let Some(layout) = self.values.table().pairs() {
+            if vrs.iter().any(|&vr| vr as usize >= layout.count) {
+                self.ensure_pairs();
+            }
+        }
         for (i, &vr) in vrs.iter().enumerate() {
             // Values are sized from the table that resolved `vr`, so this always succeeds.
             write(&self.values, i, vr as usize).ok_or_else(|| {
@@ -467,6 +538,11 @@ impl GuardFmu {
     /// marks the others for the next step.
     fn check_retune(&mut self, f: &str, vrs: &[u32], vals: &[f64]) -> Result<(), Refusal> {
         let table = self.values.table();
+        // The inputs a master sets every step are no parameters: no configuration to build.
+        let is_param = |vr: &u32| table.lookup(*vr).is_some_and(|(s, _)| s.param.is_some());
+        if !vrs.iter().any(is_param) {
+            return Ok(());
+        }
         let mut config = self.values.config();
         let mut first = None;
         for (&vr, &x) in vrs.iter().zip(vals) {
@@ -504,6 +580,7 @@ impl FmuModel for GuardFmu {
         self.guard = None;
         self.dirty = true;
         self.retuned = false;
+        self.pairs_stale = false;
     }
 
     fn enter_initialization(&mut self, _: &mut Core) {
@@ -518,8 +595,9 @@ impl FmuModel for GuardFmu {
         };
         g.tune(&self.values)?;
         g.data.reset();
-        g.step(&mut self.values, INIT_DT, false)?;
+        let stepped = g.step(&mut self.values, INIT_DT, false);
         self.guard = Some(g);
+        self.stepped(stepped)?;
         self.dirty = false;
         self.retuned = false;
         Ok(())
@@ -539,7 +617,8 @@ impl FmuModel for GuardFmu {
             self.values.flag(Role::Collision),
             self.values.flag(Role::LimitWarning),
         );
-        let out = g.step(&mut self.values, h, true)?;
+        let stepped = g.step(&mut self.values, h, true);
+        let out = self.stepped(stepped)?;
         core.time = t + h;
         // Formatting allocates: only build event messages somebody will receive.
         let events = core.log.wants(Status::Ok, Cat::Events);
@@ -688,7 +767,10 @@ impl FmuModel for GuardFmu {
         Ok(())
     }
 
-    fn snapshot(&self, core: &Core) -> Box<dyn Any> {
+    /// Ranks stale pair slots first, so that the state holds the last step's pairs (a
+    /// restored guard no longer has that step's search to rank them from).
+    fn snapshot(&mut self, core: &Core) -> Box<dyn Any> {
+        self.ensure_pairs();
         Box::new(Snapshot {
             phase: core.phase,
             time: core.time,
@@ -750,6 +832,7 @@ impl FmuModel for GuardFmu {
         self.values.integer.copy_from_slice(&s.values.integer);
         self.values.boolean.copy_from_slice(&s.values.boolean);
         self.dirty = s.dirty;
+        self.pairs_stale = false;
         Ok(())
     }
 
@@ -924,14 +1007,26 @@ pub const PUMA_GUARD: Registration = Registration {
     instantiate: puma_guard,
 };
 
-fn puma_guard(req: &Request<'_>) -> Made {
-    let table = Table::puma();
-    let own = match req.version {
+/// The PUMA table with any number of pair slots (`cargo fmu --pairs K`) whose GUID / token is
+/// `token`.
+fn puma_table_of(version: Version, token: &str) -> Option<Arc<Table>> {
+    (0..=MAX_FMU_PAIRS)
+        .filter_map(|k| Table::puma_with_pairs(k).ok())
+        .find(|t| token_of(t, version) == token)
+}
+
+fn token_of(table: &Table, version: Version) -> &str {
+    match version {
         Version::Fmi2 => table.guid(),
         Version::Fmi3 => table.token(),
-    };
-    (req.token == own)
-        .then(|| Ok(Box::new(GuardFmu::new(table.clone(), None, req.version)) as Box<dyn FmuModel>))
+    }
+}
+
+fn puma_guard(req: &Request<'_>) -> Made {
+    let table = puma_table_of(req.version, req.token)?;
+    Some(Ok(
+        Box::new(GuardFmu::new(table, None, req.version)) as Box<dyn FmuModel>
+    ))
 }
 
 /// The registration of a cell's guard: any token, checked against the table built from the
@@ -978,20 +1073,30 @@ pub fn cell_model(
     function: &str,
     arg: &str,
 ) -> Result<Box<dyn FmuModel>, String> {
-    let table = Table::for_cell(&cell).map_err(|e| format!("{function}: {e}"))?;
-    let own = match version {
-        Version::Fmi2 => table.guid(),
-        Version::Fmi3 => table.token(),
-    };
-    if own != given {
-        return Err(format!(
-            "{function}: {arg} = {given} does not match the {} {own} of the variable table \
-             built from the cell '{}' in the resources: the modelDescription.xml belongs to \
-             another build or cell",
-            version.token_name(),
-            cell.name
-        ));
+    let parts = CellTables::new(&cell).map_err(|e| format!("{function}: {e}"))?;
+    let mut own = String::new();
+    let mut found = None;
+    for k in 0..=MAX_FMU_PAIRS {
+        let t = parts.table(k).map_err(|e| format!("{function}: {e}"))?;
+        if token_of(&t, version) == given {
+            found = Some(t);
+            break;
+        }
+        if k == super::variables::DEFAULT_FMU_PAIRS {
+            own = token_of(&t, version).to_string();
+        }
     }
+    let Some(table) = found else {
+        return Err(format!(
+            "{function}: {arg} = {given} does not match the {} of any variable table built \
+             from the cell '{}' in the resources (with {} pair slots: {own}; 0 to \
+             {MAX_FMU_PAIRS} were tried): the modelDescription.xml belongs to another build or \
+             cell",
+            version.token_name(),
+            cell.name,
+            super::variables::DEFAULT_FMU_PAIRS,
+        ));
+    };
     if log.wants(Status::Ok, Cat::Events) {
         if let Ok(model) = crate::guard::Model::from_cell(&cell) {
             for w in model.warnings() {

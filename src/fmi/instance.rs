@@ -204,8 +204,9 @@ pub trait Model {
         vals: BoolsIn<'_>,
     ) -> Result<(), Refusal>;
 
-    /// A snapshot of everything a restore needs (the core's state and time included).
-    fn snapshot(&self, core: &Core) -> Box<dyn Any>;
+    /// A snapshot of everything a restore needs (the core's state and time included). Mutable
+    /// so that a model can first compute what it computes lazily (the guard's pair slots).
+    fn snapshot(&mut self, core: &Core) -> Box<dyn Any>;
 
     /// Restores `state` (one of this model type's snapshots, else refused), the core's state and
     /// time included.
@@ -338,7 +339,7 @@ impl Instance {
     }
 
     /// A new FMU state of the instance as it is now.
-    pub fn snapshot(&self) -> FmuState {
+    pub fn snapshot(&mut self) -> FmuState {
         FmuState {
             magic: SNAPSHOT_MAGIC,
             state: self.model.snapshot(&self.core),

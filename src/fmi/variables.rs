@@ -94,10 +94,29 @@ pub enum Role {
     Base2Roll,
     /// Arm 2 base pitch (cells).
     Base2Pitch,
+    /// How many of the `pair[k]` slots hold a pair.
+    PairCount,
+    /// `pair[k].distance` (one signal per slot: these roles are not in the role index, the
+    /// table's [`PairLayout`] places them).
+    PairDistance,
+    /// `pair[k].signed_distance`.
+    PairSignedDistance,
+    /// `pair[k].normal`.
+    PairNormal,
+    /// `pair[k].p1`.
+    PairP1,
+    /// `pair[k].p2`.
+    PairP2,
+    /// `pair[k].jd`: the distance Jacobian row.
+    PairJd,
+    /// `pair[k].link1`.
+    PairLink1,
+    /// `pair[k].link2`.
+    PairLink2,
 }
 
 /// Number of [`Role`]s (the size of a table's role index).
-pub const ROLE_COUNT: usize = Role::Base2Pitch as usize + 1;
+pub const ROLE_COUNT: usize = Role::PairLink2 as usize + 1;
 
 impl Role {
     /// The arm (0 or 1) a joint signal belongs to.
@@ -106,6 +125,22 @@ impl Role {
             Role::Q2 | Role::Dq2 | Role::Dtau2 => 1,
             _ => 0,
         }
+    }
+
+    /// Whether signals of this role repeat, one per `pair[k]` slot (so the role index cannot
+    /// hold them).
+    pub const fn per_pair(self) -> bool {
+        matches!(
+            self,
+            Role::PairDistance
+                | Role::PairSignedDistance
+                | Role::PairNormal
+                | Role::PairP1
+                | Role::PairP2
+                | Role::PairJd
+                | Role::PairLink1
+                | Role::PairLink2
+        )
     }
 }
 
@@ -118,6 +153,8 @@ pub enum Index {
     Joint,
     /// World x, y, z.
     Axis,
+    /// The joints of arm 1, then those of arm 2 (a distance Jacobian row).
+    Columns,
 }
 
 /// One row of the table.
@@ -380,12 +417,223 @@ pub const SIGNALS: [Signal; 30] = [
     },
 ];
 
+/// The most `pair[k]` slots an FMU can have (`cargo fmu --pairs K`, `0 ≤ K ≤` this): the
+/// binary recognizes a table by its GUID, so it tries each `K` up to this bound.
+pub const MAX_FMU_PAIRS: usize = 16;
+
+/// The `K` of `cargo fmu` without `--pairs`: the guard's own default.
+pub const DEFAULT_FMU_PAIRS: usize = crate::guard::pairs::DEFAULT_PAIRS;
+
+/// Names and descriptions of one `pair[k]` slot's signals (static, as every row's are).
+struct PairRows {
+    distance: (&'static str, &'static str),
+    signed_distance: (&'static str, &'static str),
+    normal: (&'static str, &'static str),
+    p1: (&'static str, &'static str),
+    p2: (&'static str, &'static str),
+    jd: (&'static str, &'static str),
+    link1: (&'static str, &'static str),
+    link2: (&'static str, &'static str),
+}
+
+macro_rules! pair_rows {
+    ($($k:literal)*) => {
+        [$(PairRows {
+            distance: (
+                concat!("pair[", $k, "].distance"),
+                concat!("Closest pair ", $k, " (ranked by distance, then by penetration depth, \
+                    then by pair index): distance between its bodies; 0 in contact; \
+                    1.7976931348623157e308 when the slot is empty (see pair_count)"),
+            ),
+            signed_distance: (
+                concat!("pair[", $k, "].signed_distance"),
+                concat!("Closest pair ", $k, ": the distance apart, minus the penetration \
+                    depth in contact (the quantity pair[", $k, "].jd is the gradient of); \
+                    1.7976931348623157e308 when the slot is empty"),
+            ),
+            normal: (
+                concat!("pair[", $k, "].normal"),
+                concat!("Closest pair ", $k, ": unit normal from its arm-1 side towards its \
+                    arm-2 side, in contact the direction of least penetration (0 in an empty slot)"),
+            ),
+            p1: (
+                concat!("pair[", $k, "].p1"),
+                concat!("Closest pair ", $k, ": witness point on the arm-1 side (in contact \
+                    the deepest point), world frame (0 in an empty slot)"),
+            ),
+            p2: (
+                concat!("pair[", $k, "].p2"),
+                concat!("Closest pair ", $k, ": witness point on the arm-2 side, world frame (0 \
+                    in an empty slot)"),
+            ),
+            jd: (
+                concat!("pair[", $k, "].jd"),
+                concat!("Closest pair ", $k, ": distance Jacobian row J_d = [-n' J1(p1), \
+                    n' J2(p2)], so that d(signed_distance)/dt = J_d [dq1; dq2] (0 in an empty slot)"),
+            ),
+            link1: (
+                concat!("pair[", $k, "].link1"),
+                concat!("Closest pair ", $k, ": link of its arm-1 side, numbered as link1 \
+                    (0 for an obstacle or an empty slot)"),
+            ),
+            link2: (
+                concat!("pair[", $k, "].link2"),
+                concat!("Closest pair ", $k, ": link of its arm-2 side, numbered as link2 \
+                    (0 for an obstacle or an empty slot)"),
+            ),
+        }),*]
+    };
+}
+
+const PAIR_ROWS: [PairRows; MAX_FMU_PAIRS] = pair_rows!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16);
+
+/// The signal `pair_count` and `k` slots' signals of a model with `width = n1 + n2` joints,
+/// value references from `vr`: in each slot `distance, signed_distance, normal[3], p1[3],
+/// p2[3], jd[width]` (the layout of [`crate::guard::pairs::ClosestPairs::write_flat`]), then
+/// `link1, link2`. Appended after every other signal, so that no VR moves and `K = 0` is the
+/// table without pairs.
+fn pair_signals(k: usize, width: u32, mut vr: u32) -> Vec<Signal> {
+    if k == 0 {
+        return Vec::new();
+    }
+    let mut out = Vec::with_capacity(1 + 8 * k);
+    let mut push = |s: Signal, out: &mut Vec<Signal>| {
+        out.push(Signal { vr, ..s });
+        vr += s.len;
+    };
+    push(
+        Signal {
+            name: "pair_count",
+            kind: Kind::Integer,
+            role: Role::PairCount,
+            description: "How many of the pair[k] slots hold a pair: the body pairs within d0 of \
+                          the minimum distance, at most the FMU's number of slots (cargo fmu \
+                          --pairs K)",
+            ..OUTPUT
+        },
+        &mut out,
+    );
+    for rows in PAIR_ROWS.iter().take(k) {
+        let real =
+            |(name, description): (&'static str, &'static str), role, len, index, unit| Signal {
+                name,
+                len,
+                index,
+                role,
+                unit,
+                description,
+                ..OUTPUT
+            };
+        let m = Some("m");
+        for s in [
+            real(rows.distance, Role::PairDistance, 1, Index::None, m),
+            real(
+                rows.signed_distance,
+                Role::PairSignedDistance,
+                1,
+                Index::None,
+                m,
+            ),
+            real(rows.normal, Role::PairNormal, 3, Index::Axis, Some("1")),
+            real(rows.p1, Role::PairP1, 3, Index::Axis, m),
+            real(rows.p2, Role::PairP2, 3, Index::Axis, m),
+            real(rows.jd, Role::PairJd, width, Index::Columns, Some("m/rad")),
+        ] {
+            push(s, &mut out);
+        }
+        for ((name, description), role) in
+            [(rows.link1, Role::PairLink1), (rows.link2, Role::PairLink2)]
+        {
+            push(
+                Signal {
+                    name,
+                    kind: Kind::Integer,
+                    role,
+                    description,
+                    ..OUTPUT
+                },
+                &mut out,
+            );
+        }
+    }
+    out
+}
+
+/// Where a table's `pair[k]` slots are: slot `i` (0-based) starts at `first + i·stride` with
+/// `distance`; its Jacobian row is at `+ 11`, its links at `+ 11 + width` and `+ 12 + width`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PairLayout {
+    /// Number of slots, `K`.
+    pub k: usize,
+    /// VR of `pair_count`.
+    pub count: usize,
+    /// VR of `pair[1].distance`.
+    pub first: usize,
+    /// VRs per slot: `13 + width`.
+    pub stride: usize,
+    /// `n1 + n2`, the Jacobian row's length.
+    pub width: usize,
+}
+
+impl PairLayout {
+    /// Offset of the Jacobian row in a slot (the flat layout's head).
+    pub const JD: usize = crate::guard::pairs::FLAT_HEAD;
+
+    /// The layout of `signals`' pair slots, if it has any (checked against [`pair_signals`]'s
+    /// order, so a table built otherwise is refused rather than misread).
+    fn of(signals: &[Signal]) -> Result<Option<PairLayout>, String> {
+        let Some(count) = signals.iter().find(|s| s.role == Role::PairCount) else {
+            return Ok(None);
+        };
+        let slots: Vec<&Signal> = signals
+            .iter()
+            .filter(|s| s.role == Role::PairDistance)
+            .collect();
+        let width = signals
+            .iter()
+            .find(|s| s.role == Role::PairJd)
+            .map_or(0, |s| s.len as usize);
+        let layout = PairLayout {
+            k: slots.len(),
+            count: count.vr as usize,
+            first: slots.first().map_or(0, |s| s.vr as usize),
+            stride: 13 + width,
+            width,
+        };
+        let roles = [
+            (Role::PairDistance, 0),
+            (Role::PairSignedDistance, 1),
+            (Role::PairNormal, 2),
+            (Role::PairP1, 5),
+            (Role::PairP2, 8),
+            (Role::PairJd, Self::JD),
+            (Role::PairLink1, Self::JD + width),
+            (Role::PairLink2, Self::JD + width + 1),
+        ];
+        for (role, offset) in roles {
+            let vrs: Vec<usize> = signals
+                .iter()
+                .filter(|s| s.role == role)
+                .map(|s| s.vr as usize)
+                .collect();
+            let expected: Vec<usize> = (0..layout.k)
+                .map(|i| layout.first + i * layout.stride + offset)
+                .collect();
+            if vrs != expected {
+                return Err(format!("the pair slots' {role:?} signals are out of place"));
+            }
+        }
+        Ok(Some(layout))
+    }
+}
+
 /// Every signal, in VR order.
 pub fn signals() -> impl Iterator<Item = &'static Signal> {
     SIGNALS.iter()
 }
 
-/// Number of scalar variables (and one past the largest VR).
+/// Number of scalar variables of [`SIGNALS`] (and one past its largest VR): the PUMA table
+/// without pair slots; `pair_count` and the slots follow.
 pub const VARIABLE_COUNT: usize = {
     let last = &SIGNALS[SIGNALS.len() - 1];
     (last.vr + last.len) as usize
@@ -491,17 +739,25 @@ pub mod vr {
     /// The outputs dtau1, dtau2, distance, p1, p2, force as one block (what a master reads
     /// each step).
     pub const STEP_OUTPUTS: std::ops::Range<u32> = ARM1_DTAU..FORCE + 1;
+    /// `pair_count`, in a PUMA FMU with pair slots (`K ≥ 1`, the default 4).
+    pub const PAIR_COUNT: u32 = super::VARIABLE_COUNT as u32;
+    /// `pair[1].distance`: slot `k` (1-based) starts at `PAIR_FIRST + (k − 1) PAIR_STRIDE`
+    /// (see [`super::PairLayout`]).
+    pub const PAIR_FIRST: u32 = PAIR_COUNT + 1;
+    /// VRs per pair slot of the PUMA (6 + 6 joints).
+    pub const PAIR_STRIDE: u32 = 13 + 12;
 }
 
-/// The GUID: a hash of everything in the table (names, descriptions, VRs, types,
-/// causalities, units, starts, bounds), so it changes whenever the table does and an FMU
-/// binary refuses a `modelDescription.xml` from another table.
+/// The GUID of the PUMA FMU `cargo fmu` builds (with [`DEFAULT_FMU_PAIRS`] pair slots): a
+/// hash of everything in the table (names, descriptions, VRs, types, causalities, units,
+/// starts, bounds), so it changes whenever the table does and an FMU binary refuses a
+/// `modelDescription.xml` from another table.
 pub fn guid() -> &'static str {
-    static GUID: std::sync::OnceLock<String> = std::sync::OnceLock::new();
-    GUID.get_or_init(|| guid_of(&SIGNALS))
+    puma_table(DEFAULT_FMU_PAIRS).guid()
 }
 
 /// The GUID of any PUMA-shaped table (so a test can show that changing a row changes it).
+/// [`SIGNALS`] alone, without pair slots, hashes to the GUID the FMU had before it had them.
 pub fn guid_of(table: &[Signal]) -> String {
     let mut canon = String::from("DualArmGuard;fmi2;");
     canon_signals(&mut canon, table);
@@ -521,6 +777,7 @@ fn canon_signals(canon: &mut String, table: &[Signal]) {
                 Index::None => "scalar",
                 Index::Joint => "joint",
                 Index::Axis => "axis",
+                Index::Columns => "columns",
             },
             s.kind.name(),
             s.causality.name(),
@@ -685,6 +942,7 @@ pub struct Table {
     signal_of_vr: Vec<u16>,
     roles: [Option<(u32, u32)>; ROLE_COUNT],
     dof: [usize; 2],
+    pairs: Option<PairLayout>,
     guid: String,
     /// The variables as both FMI layers see them (FMI 3.0 arrays, FMI 2.0 scalars).
     fmi: Variables,
@@ -695,31 +953,49 @@ pub struct Table {
 }
 
 impl Table {
-    /// The built-in PUMA 560 cell's table ([`SIGNALS`]), built once per process.
+    /// The built-in PUMA 560 cell's table as `cargo fmu` builds it: [`SIGNALS`] and
+    /// [`DEFAULT_FMU_PAIRS`] pair slots, built once per process.
     pub fn puma() -> Arc<Table> {
-        static PUMA: OnceLock<Arc<Table>> = OnceLock::new();
-        PUMA.get_or_init(|| {
-            let t = Table::new(
-                MODEL_IDENTIFIER.to_string(),
-                "Mutual collision guard for two PUMA 560 arms: joint torque corrections from a \
-                 virtual impedance on the arms' minimum distance"
-                    .to_string(),
-                false,
-                SIGNALS.to_vec(),
-                &[Vec::new(), Vec::new()],
-                &[Vec::new(), Vec::new()],
-                guid_of(&SIGNALS),
-            );
-            Arc::new(t)
-        })
-        .clone()
+        puma_table(DEFAULT_FMU_PAIRS).clone()
     }
 
-    /// The table of the cell `spec`: [`SIGNALS`] with the joint signals sized to its arms,
+    /// The PUMA table with `k` pair slots (`cargo fmu --pairs k`; 0 is [`SIGNALS`] alone),
+    /// built once per process; `Err` beyond [`MAX_FMU_PAIRS`].
+    pub fn puma_with_pairs(k: usize) -> Result<Arc<Table>, String> {
+        check_pairs(k)?;
+        Ok(puma_table(k).clone())
+    }
+
+    /// The table of the cell `spec` as `cargo fmu --cell` builds it, with
+    /// [`DEFAULT_FMU_PAIRS`] pair slots: see [`CellTables::table`].
+    pub fn for_cell(spec: &CellSpec) -> Result<Table, String> {
+        CellTables::new(spec)?.table(DEFAULT_FMU_PAIRS)
+    }
+
+    /// The table of the cell `spec` with `k` pair slots (`cargo fmu --cell --pairs k`).
+    pub fn for_cell_with_pairs(spec: &CellSpec, k: usize) -> Result<Table, String> {
+        CellTables::new(spec)?.table(k)
+    }
+}
+
+/// What a cell's tables share whatever their number of pair slots (building the cell's
+/// model, the costly part, once).
+#[derive(Debug, Clone)]
+pub struct CellTables {
+    model_name: String,
+    description: String,
+    signals: Vec<Signal>,
+    joints: [Vec<JointInfo>; 2],
+    links: [Vec<String>; 2],
+    width: u32,
+}
+
+impl CellTables {
+    /// The cell `spec`'s table parts: [`SIGNALS`] with the joint signals sized to its arms,
     /// both arms' full base poses as parameters instead of the PUMA's arm-2 yaw base, and
     /// start values from the cell (its `[guard]` settings and base poses). Fails when the
     /// guard refuses the cell.
-    pub fn for_cell(spec: &CellSpec) -> Result<Table, String> {
+    pub fn new(spec: &CellSpec) -> Result<CellTables, String> {
         let model = Model::from_cell(spec).map_err(|e| format!("cell '{}': {e}", spec.name))?;
         let config = Model::cell_config(spec);
         let dof = [model.dof(0), model.dof(1)];
@@ -797,15 +1073,32 @@ impl Table {
                 n => format!(", {n} fixed obstacles"),
             }
         );
-        let mut t = Table::new(
-            spec.name.clone(),
+        Ok(CellTables {
+            model_name: spec.name.clone(),
             description,
+            signals,
+            joints,
+            links,
+            width: (dof[0] + dof[1]) as u32,
+        })
+    }
+
+    /// The cell's table with `k` pair slots appended ([`pair_signals`]); `Err` beyond
+    /// [`MAX_FMU_PAIRS`].
+    pub fn table(&self, k: usize) -> Result<Table, String> {
+        check_pairs(k)?;
+        let mut signals = self.signals.clone();
+        let end = signals.last().map_or(0, |s| s.vr + s.len);
+        signals.extend(pair_signals(k, self.width, end));
+        let mut t = Table::new(
+            self.model_name.clone(),
+            self.description.clone(),
             true,
             signals,
-            &joints,
-            &links,
+            &self.joints,
+            &self.links,
             String::new(),
-        );
+        )?;
         let mut canon = format!("{};fmi2;cell;{};", t.model_name, t.description);
         canon_signals(&mut canon, &t.signals);
         for v in &t.variables {
@@ -814,7 +1107,47 @@ impl Table {
         t.guid = guid_of_text(&canon);
         Ok(t)
     }
+}
 
+/// `Err` unless `0 ≤ k ≤` [`MAX_FMU_PAIRS`].
+fn check_pairs(k: usize) -> Result<(), String> {
+    if k > MAX_FMU_PAIRS {
+        return Err(format!(
+            "{k} pair slots asked for; an FMU has at most {MAX_FMU_PAIRS}"
+        ));
+    }
+    Ok(())
+}
+
+/// The PUMA table with `k ≤ MAX_FMU_PAIRS` pair slots, built once per process.
+fn puma_table(k: usize) -> &'static Arc<Table> {
+    static PUMA: [OnceLock<Arc<Table>>; MAX_FMU_PAIRS + 1] =
+        [const { OnceLock::new() }; MAX_FMU_PAIRS + 1];
+    PUMA[k.min(MAX_FMU_PAIRS)].get_or_init(|| {
+        let mut signals = SIGNALS.to_vec();
+        signals.extend(pair_signals(
+            k,
+            2 * crate::robot::puma560::DOF as u32,
+            VARIABLE_COUNT as u32,
+        ));
+        let guid = guid_of(&signals);
+        let t = Table::new(
+            MODEL_IDENTIFIER.to_string(),
+            "Mutual collision guard for two PUMA 560 arms: joint torque corrections from a \
+             virtual impedance on the arms' minimum distance"
+                .to_string(),
+            false,
+            signals,
+            &[Vec::new(), Vec::new()],
+            &[Vec::new(), Vec::new()],
+            guid,
+        )
+        .unwrap_or_else(|e| panic!("the PUMA table: {e}"));
+        Arc::new(t)
+    })
+}
+
+impl Table {
     #[allow(clippy::too_many_arguments)]
     fn new(
         model_name: String,
@@ -824,21 +1157,28 @@ impl Table {
         joints: &[Vec<JointInfo>; 2],
         links: &[Vec<String>; 2],
         guid: String,
-    ) -> Table {
+    ) -> Result<Table, String> {
         let mut variables = Vec::new();
         let mut signal_of_vr = Vec::new();
         let mut roles = [None; ROLE_COUNT];
         let mut dof = [0; 2];
+        let pairs = PairLayout::of(&signals)?;
         for (i, s) in signals.iter().enumerate() {
-            // Parameters are found through their `param`, not a role index.
-            if s.role != Role::Parameter {
+            // Parameters are found through their `param`, pair slots through the layout.
+            if s.role != Role::Parameter && !s.role.per_pair() {
                 roles[s.role as usize] = Some((s.vr, s.len));
             }
             if s.role == Role::Q1 || s.role == Role::Q2 {
                 dof[s.role.arm()] = s.len as usize;
             }
             for e in 0..s.len as usize {
-                let joint = joints[s.role.arm()].get(e);
+                // A Jacobian row's columns are arm 1's joints, then arm 2's.
+                let (arm, j) = match s.index {
+                    Index::Columns if e >= dof[0] => (1, e - dof[0]),
+                    Index::Columns => (0, e),
+                    _ => (s.role.arm(), e),
+                };
+                let joint = joints[arm].get(j);
                 let (name, description) = match s.index {
                     Index::None => (s.name.to_string(), s.description.to_string()),
                     Index::Joint => (
@@ -852,10 +1192,31 @@ impl Table {
                         format!("{}[{}]", s.name, e + 1),
                         format!("{}, {}", s.description, ["x", "y", "z"][e.min(2)]),
                     ),
+                    Index::Columns => (
+                        format!("{}[{}]", s.name, e + 1),
+                        match joint {
+                            Some(jt) => format!(
+                                "{}, column of arm {} joint {} ({})",
+                                s.description,
+                                arm + 1,
+                                j + 1,
+                                jt.name
+                            ),
+                            None => {
+                                format!(
+                                    "{}, column of arm {} joint {}",
+                                    s.description,
+                                    arm + 1,
+                                    j + 1
+                                )
+                            }
+                        },
+                    ),
                 };
                 let description = match s.role {
-                    Role::Link1 | Role::Link2 if cell => {
-                        let names = &links[(s.role == Role::Link2) as usize];
+                    Role::Link1 | Role::Link2 | Role::PairLink1 | Role::PairLink2 if cell => {
+                        let side2 = matches!(s.role, Role::Link2 | Role::PairLink2);
+                        let names = &links[side2 as usize];
                         let list: Vec<String> = names
                             .iter()
                             .enumerate()
@@ -869,6 +1230,8 @@ impl Table {
                     (Some(j), Role::Q1 | Role::Q2) if j.prismatic => Some("m"),
                     (Some(j), Role::Dq1 | Role::Dq2) if j.prismatic => Some("m/s"),
                     (Some(j), Role::Dtau1 | Role::Dtau2) if j.prismatic => Some("N"),
+                    // Metres of distance per metre of a prismatic joint.
+                    (Some(j), Role::PairJd) if j.prismatic => Some("1"),
                     _ => s.unit,
                 };
                 variables.push(Variable {
@@ -883,13 +1246,13 @@ impl Table {
                 signal_of_vr.push(i as u16);
             }
         }
-        let fmi = fmi_variables(&signals, &variables, joints);
+        let fmi = fmi_variables(&signals, &variables, joints, dof);
         let token = description::token_of(&format!(
             "{model_name};fmi3;{}{description};{}",
             if cell { "cell;" } else { "" },
             description::canon(&fmi)
         ));
-        Table {
+        Ok(Table {
             model_name,
             description,
             cell,
@@ -898,10 +1261,21 @@ impl Table {
             signal_of_vr,
             roles,
             dof,
+            pairs,
             guid,
             fmi,
             token,
-        }
+        })
+    }
+
+    /// Where the `pair[k]` slots are, if the table has any.
+    pub fn pairs(&self) -> Option<&PairLayout> {
+        self.pairs.as_ref()
+    }
+
+    /// The number of `pair[k]` slots, `K` (0 without).
+    pub fn pair_slots(&self) -> usize {
+        self.pairs.map_or(0, |p| p.k)
     }
 
     /// The variables as the FMI layers see them.
@@ -1014,6 +1388,7 @@ fn fmi_variables(
     signals: &[Signal],
     variables: &[Variable],
     joints: &[Vec<JointInfo>; 2],
+    dof: [usize; 2],
 ) -> Variables {
     let arrays = signals
         .iter()
@@ -1048,6 +1423,13 @@ fn fmi_variables(
                     }
                 }
                 Index::Axis => format!("{} (x, y, z)", s.description),
+                Index::Columns => format!(
+                    "{}; columns 1 to {}: arm 1's joints, {} to {}: arm 2's",
+                    s.description,
+                    dof[0],
+                    dof[0] + 1,
+                    s.len
+                ),
             };
             Array {
                 name: s.name.to_string(),

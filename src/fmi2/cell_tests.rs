@@ -10,7 +10,7 @@ use super::model_description::{model_identifier, xml_of};
 use super::resources::pack;
 use super::tests::{callbacks, Messages};
 use super::types::*;
-use super::variables::{guid, variables, xyz_rpy, Causality, Table};
+use super::variables::{guid, variables, xyz_rpy, Causality, Table, DEFAULT_FMU_PAIRS};
 use crate::cell::{ArmSpec, BodySpec, CellSpec, GuardOverrides};
 use crate::geometry::shape::Shape;
 use crate::guard::{self, Data, Model};
@@ -196,13 +196,21 @@ impl CellSlave {
 
     /// The Rust API's sample (inputs `u`, torques `t1`, `t2`, output `o`) as `outputs` returns
     /// it.
-    fn rust_outputs(&self, u: &[Vec<f64>; 4], t: [&[f64]; 2], o: &guard::Output) -> Vec<f64> {
+    /// `model`'s step ran on `data`, from which the pair slots are ranked.
+    fn rust_outputs(
+        &self,
+        u: &[Vec<f64>; 4],
+        t: [&[f64]; 2],
+        o: &guard::Output,
+        (model, data): (&Model, &mut Data),
+    ) -> Vec<f64> {
         let s = Sample {
             inputs: slices(u),
             dtau: t,
             output: o,
+            pairs: None,
         };
-        s.real_outputs(&self.table).unwrap()
+        s.real_outputs_after(&self.table, model, data).unwrap()
     }
 
     fn last_message(&self) -> String {
@@ -234,6 +242,13 @@ fn real_output_names() -> Vec<String> {
     v.extend((1..=3).map(|i| format!("p1[{i}]")));
     v.extend((1..=3).map(|i| format!("p2[{i}]")));
     v.extend(["force", "damping_scale", "inertia_scale"].map(String::from));
+    for k in 1..=DEFAULT_FMU_PAIRS {
+        v.extend(["distance", "signed_distance"].map(|f| format!("pair[{k}].{f}")));
+        for f in ["normal", "p1", "p2"] {
+            v.extend((1..=3).map(|i| format!("pair[{k}].{f}[{i}]")));
+        }
+        v.extend((1..=12).map(|i| format!("pair[{k}].jd[{i}]")));
+    }
     v
 }
 
@@ -259,7 +274,12 @@ fn a_cells_table_is_sized_from_it_with_every_puma_scalar_and_full_bases() {
     assert_eq!(names.len(), vars.len(), "names are unique");
     let count = |c: Causality| vars.iter().filter(|v| v.signal.causality == c).count();
     assert_eq!(count(Causality::Input), 2 * 7 + 2 * 5);
-    assert_eq!(count(Causality::Output), 7 + 5 + 16);
+    // `pair_count` and 4 slots of distance, signed distance, normal, p1, p2, a 12-column
+    // Jacobian row and two links follow the PUMA's outputs.
+    assert_eq!(
+        count(Causality::Output),
+        7 + 5 + 16 + 1 + 4 * (2 + 9 + 12 + 2)
+    );
     assert_eq!(count(Causality::Parameter), 8 + 12);
     let find = |n: &str| vars.iter().find(|v| v.name == n);
     for n in input_names().iter().chain(&real_output_names()) {
@@ -273,9 +293,11 @@ fn a_cells_table_is_sized_from_it_with_every_puma_scalar_and_full_bases() {
         (input_names(), real_output_names())
     );
     assert!(find("arm1.q[8]").is_none() && find("arm2.dtau[6]").is_none());
-    // Every PUMA variable that is not a joint element keeps its name, type, causality, unit.
+    // Every PUMA variable that is not a joint element or a Jacobian column (sized and unit by
+    // the cell's joints) keeps its name, type, causality, unit.
     for p in variables() {
-        if p.signal.index == super::variables::Index::Joint {
+        use super::variables::Index;
+        if matches!(p.signal.index, Index::Joint | Index::Columns) {
             continue;
         }
         let c = find(&p.name).unwrap_or_else(|| panic!("{} missing", p.name));
@@ -418,7 +440,7 @@ fn a_cells_xml_lists_the_table_with_its_units_and_identifier() {
         .children()
         .filter(|n| n.is_element())
         .count();
-    assert_eq!(outputs, 7 + 5 + 16);
+    assert_eq!(outputs, 7 + 5 + 16 + 1 + 4 * (2 + 9 + 12 + 2));
     let mut odd = test_cell();
     odd.name = "7 odd-name".into();
     assert_eq!(
@@ -454,7 +476,10 @@ fn cell_fmu_steps_equal_the_rust_api() {
         &model, &mut fresh, INIT_DT, &q1, &dq1, &q2, &dq2, &mut t1, &mut t2,
     )
     .unwrap();
-    assert_eq!(s.outputs(), s.rust_outputs(&inputs(0.0), [&t1, &t2], &o));
+    assert_eq!(
+        s.outputs(),
+        s.rust_outputs(&inputs(0.0), [&t1, &t2], &o, (&model, &mut fresh))
+    );
     assert_eq!(
         unsafe { fmi2ExitInitializationMode(s.c) },
         fmi2Status::fmi2OK
@@ -470,7 +495,11 @@ fn cell_fmu_steps_equal_the_rust_api() {
         let [q1, dq1, q2, dq2] = &u;
         let o =
             guard::step_into(&model, &mut data, dt, q1, dq1, q2, dq2, &mut t1, &mut t2).unwrap();
-        assert_eq!(s.outputs(), s.rust_outputs(&u, [&t1, &t2], &o), "t = {t}");
+        assert_eq!(
+            s.outputs(),
+            s.rust_outputs(&u, [&t1, &t2], &o, (&model, &mut data)),
+            "t = {t}"
+        );
         assert_eq!(s.get_integer(&links), vec![o.link1 as i32, o.link2 as i32]);
         pushed |= o.repulsion.force > 0.0 && t1.iter().any(|x| *x != 0.0);
         touched |= o.collision;
@@ -671,6 +700,19 @@ fn cell_fmu_states_round_trip_and_another_fmus_state_is_refused() {
     ] {
         assert_eq!(unsafe { fmi2FreeFMUstate(c, st) }, fmi2Status::fmi2OK);
     }
+}
+
+#[test]
+fn a_cell_fmu_of_any_pair_slot_count_is_recognized_by_its_guid() {
+    for k in [0, 2, super::variables::MAX_FMU_PAIRS] {
+        let table = Table::for_cell_with_pairs(&test_cell(), k).unwrap();
+        assert_eq!(table.pair_slots(), k);
+        let logger = Logger::new(callbacks(&Messages::default()), c"x".to_owned(), false);
+        let inst = cell_instance(logger, test_cell(), table.guid()).unwrap();
+        assert_eq!(inst.table().guid(), table.guid());
+        assert_eq!(inst.table().pair_slots(), k);
+    }
+    assert!(Table::for_cell_with_pairs(&test_cell(), 17).is_err());
 }
 
 #[test]
@@ -960,8 +1002,10 @@ fn a_packed_shipped_cell_instantiates_from_its_resources_and_equals_the_rust_api
             inputs: slices(&u),
             dtau: [&t1, &t2],
             output: &o,
+            pairs: None,
         };
-        assert_eq!(y, want.real_outputs(&table).unwrap(), "t = {t}");
+        let want = want.real_outputs_after(&table, &model, &mut data);
+        assert_eq!(y, want.unwrap(), "t = {t}");
         closest = closest.min(o.distance);
     }
     drop(fmu);

@@ -38,4 +38,6 @@ pub use crate::fmi::variables;
 #[cfg(test)]
 mod cell_tests;
 #[cfg(test)]
+mod pair_tests;
+#[cfg(test)]
 mod tests;

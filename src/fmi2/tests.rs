@@ -6,7 +6,8 @@ use super::model_description::xml;
 use super::state_machine::Phase;
 use super::types::*;
 use super::variables::{
-    guid, guid_of, signals, variables, Causality, Kind, Table, DEFAULT_CONFIG, SIGNALS,
+    guid, guid_of, signals, variables, Causality, Kind, Table, DEFAULT_CONFIG, MAX_FMU_PAIRS,
+    SIGNALS,
 };
 use crate::guard::{self, Data, GuardConfig, Model};
 use crate::testkit::{scenario_a, slices, Fmu, Sample};
@@ -162,9 +163,10 @@ impl Slave {
 }
 
 /// The Real outputs of `guard::step`'s output `o` for inputs `u`, as the FMU returns them.
-fn rust_outputs(u: &[[f64; 6]; 4], o: &guard::Output) -> Vec<f64> {
+/// Its step ran on `data`, from which the pair slots are ranked.
+fn rust_outputs(u: &[[f64; 6]; 4], o: &guard::Output, model: &Model, data: &mut Data) -> Vec<f64> {
     Sample::of_step(slices(u), o)
-        .real_outputs(&Table::puma())
+        .real_outputs_after(&Table::puma(), model, data)
         .unwrap()
 }
 
@@ -193,9 +195,15 @@ fn table_has_consecutive_unique_value_references_and_the_issue_variables() {
     assert_eq!(names.len(), vars.len());
     let count = |c: Causality| vars.iter().filter(|v| v.signal.causality == c).count();
     assert_eq!(count(Causality::Input), 24);
-    assert_eq!(count(Causality::Output), 12 + 1 + 6 + 1 + 3 + 2 + 3);
+    // Then `pair_count` and 4 pair slots: distance, signed distance, normal, p1, p2, the
+    // Jacobian row (12 joints) and two links.
+    assert_eq!(
+        count(Causality::Output),
+        12 + 1 + 6 + 1 + 3 + 2 + 3 + 1 + 4 * (2 + 9 + 12 + 2)
+    );
     assert_eq!(count(Causality::Parameter), 12);
-    for s in signals() {
+    assert!(signals().eq(Table::puma().signals().iter().take(SIGNALS.len())));
+    for s in Table::puma().signals() {
         assert!(!s.description.is_empty(), "{}", s.name);
         assert_eq!(
             s.start.is_some(),
@@ -220,7 +228,15 @@ fn parameter_starts_are_the_library_defaults() {
 
 #[test]
 fn guid_changes_with_any_row_of_the_table() {
-    assert_eq!(guid_of(&SIGNALS), guid());
+    assert_eq!(guid_of(Table::puma().signals()), guid());
+    // Without pair slots the table is the one before them, GUID included.
+    assert_eq!(guid_of(&SIGNALS), Table::puma_with_pairs(0).unwrap().guid());
+    let guids: std::collections::BTreeSet<String> = (0..=MAX_FMU_PAIRS)
+        .map(|k| Table::puma_with_pairs(k).unwrap().guid().to_string())
+        .collect();
+    assert_eq!(guids.len(), MAX_FMU_PAIRS + 1, "each K has its GUID");
+    assert!(Table::puma_with_pairs(MAX_FMU_PAIRS + 1).is_err());
+    let guid = || guid_of(&SIGNALS);
     let mut t = SIGNALS;
     t[36 / 6].description = "something else";
     assert_ne!(guid_of(&t), guid());
@@ -323,9 +339,13 @@ fn fmu_steps_equal_the_rust_api_over_scenario_a() {
             let mut fresh = Data::new(&model);
             let init = super::instance::INIT_DT;
             let i = guard::step(&model, &mut fresh, init, &u[0], &u[1], &u[2], &u[3]).unwrap();
-            assert_eq!(before, rust_outputs(&u, &i));
+            assert_eq!(before, rust_outputs(&u, &i, &model, &mut fresh));
         }
-        assert_eq!(s.outputs(), rust_outputs(&u, &o), "t = {t}");
+        assert_eq!(
+            s.outputs(),
+            rust_outputs(&u, &o, &model, &mut data),
+            "t = {t}"
+        );
         closest = closest.min(o.distance);
         pushed |= o.repulsion.force > 0.0;
     }
@@ -886,7 +906,11 @@ fn tunable_parameters_take_effect_at_the_next_step() {
         s.set_inputs(&u);
         assert_eq!(unsafe { fmi2DoStep(s.c, t, dt, 1) }, fmi2Status::fmi2OK);
         let o = guard::step(&model, &mut data, dt, &u[0], &u[1], &u[2], &u[3]).unwrap();
-        assert_eq!(s.outputs(), rust_outputs(&u, &o), "t = {t}");
+        assert_eq!(
+            s.outputs(),
+            rust_outputs(&u, &o, &model, &mut data),
+            "t = {t}"
+        );
         acted |= k >= 1100 && o.repulsion.force > 0.0;
     }
     assert!(acted, "the retuned law must act");

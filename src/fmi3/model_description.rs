@@ -66,6 +66,7 @@ fn type_name(unit: &str) -> String {
         "N.m.s2" => "InertiaGain",
         "m" => "Length",
         "m/s" => "Velocity",
+        "m/rad" => "DistancePerAngle",
         "N" => "Force",
         "s" => "Time",
         "1" => "Ratio",

@@ -6,7 +6,7 @@ use super::functions::*;
 use super::model_description::{xml, xml_of};
 use super::types::*;
 use crate::fmi::state::Phase;
-use crate::fmi::variables::Table;
+use crate::fmi::variables::{Table, VARIABLE_COUNT};
 use crate::fmi::Status;
 use crate::fmi2::model_description::model_identifier;
 use crate::guard::{self, Data, Gains, GuardConfig, Model};
@@ -262,7 +262,23 @@ fn the_xml_declares_one_variable_per_signal_with_arrays_units_and_tunables() {
         1
     );
     assert_eq!(by_name("time").attribute("causality"), Some("independent"));
-    assert_eq!(by_name("time").attribute("valueReference"), Some("64"));
+    // The first value reference past the table: 64 without pair slots.
+    let time = super::functions::time_vr(Table::puma().fmi());
+    assert_eq!(time as usize, VARIABLE_COUNT + 1 + 4 * (13 + 12));
+    assert_eq!(
+        by_name("time").attribute("valueReference"),
+        Some(time.to_string().as_str())
+    );
+    assert_eq!(
+        super::functions::time_vr(Table::puma_with_pairs(0).unwrap().fmi()),
+        64
+    );
+    let jd = by_name("pair[4].jd");
+    assert_eq!(jd.attribute("declaredType"), Some("DistancePerAngle"));
+    let dim = jd.children().find(|n| n.has_tag_name("Dimension")).unwrap();
+    assert_eq!(dim.attribute("start"), Some("12"));
+    assert_eq!(by_name("pair[1].link2").tag_name().name(), "Int32");
+    assert_eq!(by_name("pair_count").tag_name().name(), "Int32");
     assert_eq!(by_name("link1").tag_name().name(), "Int32");
     assert_eq!(by_name("collision").tag_name().name(), "Boolean");
     for p in ["k1", "k2", "k3", "d0", "force_cap"] {
@@ -321,7 +337,7 @@ fn the_happy_path_equals_the_fmi2_fmu_bit_for_bit() {
         assert_eq!(bits(&y3), bits(&y2), "t = {t}");
         let o = guard::step(&model, &mut data, dt, &u[0], &u[1], &u[2], &u[3]).unwrap();
         let want = Sample::of_step(slices(&u), &o)
-            .real_outputs(&Table::puma())
+            .real_outputs_after(&Table::puma(), &model, &mut data)
             .unwrap();
         assert_eq!(bits(&y3), bits(&want), "t = {t}");
         let mut ints = [0i32; 4];
@@ -356,7 +372,7 @@ fn the_happy_path_equals_the_fmi2_fmu_bit_for_bit() {
     }
     assert!(pushed, "scenario A must bring the guard into action");
     let _ = contact;
-    let (st, time) = s.get_f64(&[64], 1);
+    let (st, time) = s.get_f64(&[super::functions::time_vr(Table::puma().fmi())], 1);
     assert_eq!(st, fmi3Status::fmi3OK);
     assert_eq!(time[0], 2001.0 * dt);
     assert_eq!(unsafe { fmi3Terminate(s.c) }, fmi3Status::fmi3OK);
@@ -589,10 +605,11 @@ fn unknown_value_references_types_and_sizes_are_errors_with_a_log_line() {
         "distance (value reference 36) is an output",
     );
     s.reset_and_init();
-    assert_eq!(s.set_f64(&[64], &[1.0]), fmi3Status::fmi3Error);
+    let time = super::functions::time_vr(Table::puma().fmi());
+    assert_eq!(s.set_f64(&[time], &[1.0]), fmi3Status::fmi3Error);
     s.assert_logged(
         fmi3Status::fmi3Error,
-        "time (value reference 64) is the independent",
+        &format!("time (value reference {time}) is the independent"),
     );
     s.reset_and_init();
     assert_eq!(
@@ -900,7 +917,7 @@ fn tunable_parameters_take_effect_at_the_next_step() {
         assert_eq!(s.step(t, dt), fmi3Status::fmi3OK);
         let o = guard::step(&model, &mut data, dt, &u[0], &u[1], &u[2], &u[3]).unwrap();
         let want = Sample::of_step(slices(&u), &o)
-            .real_outputs(&Table::puma())
+            .real_outputs_after(&Table::puma(), &model, &mut data)
             .unwrap();
         assert_eq!(s.outputs(), want, "t = {t}");
         differs |= k >= retune_at && o.repulsion.force > 0.0;

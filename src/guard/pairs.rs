@@ -209,23 +209,35 @@ impl ClosestPairs {
             });
         }
         for (i, slot) in out.chunks_exact_mut(stride).take(k).enumerate() {
-            slot.fill(0.0);
-            match self.pairs.get(i) {
-                Some(p) => {
-                    slot[0] = p.distance;
-                    slot[1] = p.signed_distance;
-                    slot[2..5].copy_from_slice(p.normal.as_slice());
-                    slot[5..8].copy_from_slice(p.p1.as_slice());
-                    slot[8..11].copy_from_slice(p.p2.as_slice());
-                    slot[FLAT_HEAD..].copy_from_slice(self.jacobian(i));
-                }
-                None => {
-                    slot[0] = f64::MAX;
-                    slot[1] = f64::MAX;
-                }
-            }
+            self.write_slot(i, slot);
         }
         Ok(k.min(self.pairs.len()))
+    }
+
+    /// Writes slot `i` of [`ClosestPairs::write_flat`]'s layout into `slot` (`FLAT_HEAD + n1 +
+    /// n2` doubles; a shorter one gets what fits, a longer one zeros after): ranked pair `i`,
+    /// or an empty slot (`d = σ = f64::MAX`, zeros) beyond [`ClosestPairs::len`].
+    pub fn write_slot(&self, i: usize, slot: &mut [f64]) {
+        let mut head = [0.0; FLAT_HEAD];
+        let row = match self.pairs.get(i) {
+            Some(p) => {
+                head[0] = p.distance;
+                head[1] = p.signed_distance;
+                head[2..5].copy_from_slice(p.normal.as_slice());
+                head[5..8].copy_from_slice(p.p1.as_slice());
+                head[8..11].copy_from_slice(p.p2.as_slice());
+                self.jacobian(i)
+            }
+            None => {
+                head[0] = f64::MAX;
+                head[1] = f64::MAX;
+                &[]
+            }
+        };
+        slot.fill(0.0);
+        for (d, s) in slot.iter_mut().zip(head.iter().chain(row)) {
+            *d = *s;
+        }
     }
 
     /// Inserts `p` in rank order, keeping at most `k`.

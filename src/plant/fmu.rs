@@ -700,7 +700,7 @@ impl Model for PlantModel {
         )
     }
 
-    fn snapshot(&self, core: &Core) -> Box<dyn Any> {
+    fn snapshot(&mut self, core: &Core) -> Box<dyn Any> {
         Box::new(self.snapshot_of(core))
     }
 

@@ -19,8 +19,13 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 # Outputs compared between masters and the Rust API: the torque corrections, the distance,
 # the repulsion force and the link pair.
 TORQUES = [f"arm{a}.dtau[{j}]" for a in (1, 2) for j in range(1, 7)]
-COMPARED_REALS = TORQUES + ["distance", "force"]
-COMPARED_INTEGERS = ["link1", "link2"]
+# The first and the last of the default FMU's 4 closest-pair slots (a slot is often empty).
+PAIRS = [f"pair[{k}].{f}" for k in (1, 4) for f in ("distance", "signed_distance")] + [
+    f"pair[{k}].{f}[{i}]" for k in (1, 4) for f, n in (("normal", 3), ("jd", 12))
+    for i in range(1, n + 1)
+]
+COMPARED_REALS = TORQUES + ["distance", "force"] + PAIRS
+COMPARED_INTEGERS = ["link1", "link2", "pair_count", "pair[1].link1", "pair[4].link2"]
 INPUTS = [f"arm{a}.{q}[{j}]" for a in (1, 2) for q in ("q", "dq") for j in range(1, 7)]
 
 # What the tests measured, printed in pytest's summary (maximum trace differences).

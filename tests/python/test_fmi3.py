@@ -49,15 +49,21 @@ def array_inputs(reference, dof):
 
 
 def column(trace, name):
-    """A scalar output's column, or element j of an array (`arm1.dtau[j]`, 1-based)."""
+    """A scalar output's column, or element j of an array (`arm1.dtau[j]`, `pair[1].jd[j]`,
+    1-based)."""
     if name.endswith("]"):
-        array, j = name[:-1].split("[")
+        array, j = name[:-1].rsplit("[", 1)
         return trace[array][:, int(j) - 1]
     return trace[name]
 
 
+def array_of(name):
+    """The FMI 3.0 variable an FMI 2.0 name belongs to (`pair[1].jd[3]` → `pair[1].jd`)."""
+    return name.rsplit("[", 1)[0] if name.endswith("]") else name
+
+
 def simulate3(fmu, reference, dof, outputs, **kw):
-    arrays = sorted({n.split("[")[0] for n in outputs})
+    arrays = sorted({array_of(n) for n in outputs})
     return simulate_fmu(
         fmu,
         start_time=0.0,

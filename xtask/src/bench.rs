@@ -676,9 +676,29 @@ fn report(
         );
         let _ = writeln!(
             w,
-            "| overhead | {} | {} |\n",
+            "| overhead | {} | {} |",
             t(fmu.zip(rust).map(|(a, b)| a - b)),
             t(overhead)
+        );
+        let _ = writeln!(
+            w,
+            "| `guard::step` + `closest_pairs(4)` | | {} |",
+            t(paired("rust_step_pairs_ns"))
+        );
+        let _ = writeln!(
+            w,
+            "| FMU sample reading the 4 pair slots too (92 Reals, 9 Integers) | | {} |",
+            t(paired("fmu_sample_pairs_ns"))
+        );
+        let _ = writeln!(
+            w,
+            "| overhead with the pair slots | | {} |\n",
+            t(paired("pairs_overhead_ns"))
+        );
+        let _ = writeln!(
+            w,
+            "The FMU ranks its pair slots only when a master reads them (the first two rows \
+             read none, so they cost nothing there).\n"
         );
     }
 

@@ -1,5 +1,5 @@
-//! FMU packaging (`cargo fmu [--fmi2 | --fmi3] [--cell CELL.toml]...`: both FMI versions by
-//! default) and the out-of-process tests: symbol check, `fmpy validate`, and the pytest suite
+//! FMU packaging (`cargo fmu [--fmi2 | --fmi3] [--pairs K] [--cell CELL.toml]...`: both FMI
+//! versions by default, with `K` = 4 closest-pair output slots) and the out-of-process tests: symbol check, `fmpy validate`, and the pytest suite
 //! (fmpy, fmi-sim and libcosim) against Rust-API reference traces, for the PUMA FMUs and every
 //! shipped cell's.
 //!
@@ -14,7 +14,9 @@ use dual_arm_guard::cell::{self, CellSpec};
 use dual_arm_guard::fmi::description::ModelInfo;
 use dual_arm_guard::fmi2::model_description::{self as md2, model_identifier};
 use dual_arm_guard::fmi2::resources;
-use dual_arm_guard::fmi2::variables::{Causality, Table, Variable};
+use dual_arm_guard::fmi2::variables::{
+    Causality, CellTables, Table, Variable, DEFAULT_FMU_PAIRS, MAX_FMU_PAIRS,
+};
 use dual_arm_guard::fmi3::model_description as md3;
 use dual_arm_guard::guard::{self, Data, GuardConfig, Model};
 use dual_arm_guard::testkit::{scenario_a, slices, Sample};
@@ -33,21 +35,30 @@ const XML3_DIR: &str = "modelDescription/fmi3";
 /// The packaged FMI 3.0 FMU.
 const FMU3_PATH: &str = "fmu/DualArmGuard-fmi3.fmu";
 
-/// Which FMI versions a build packages.
+/// Which FMI versions a build packages, and how many closest-pair slots their tables have.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Versions {
     /// FMI 2.0 (`<id>.fmu`).
     pub fmi2: bool,
     /// FMI 3.0 (`<id>-fmi3.fmu`).
     pub fmi3: bool,
+    /// The `pair[k]` output slots, `K` (`--pairs K`).
+    pub pairs: usize,
 }
 
 impl Versions {
-    /// Both, the default.
+    /// Both, with the default pair slots: what `cargo fmu` builds.
     pub const BOTH: Versions = Versions {
         fmi2: true,
         fmi3: true,
+        pairs: DEFAULT_FMU_PAIRS,
     };
+
+    /// Whether these FMUs are the default build's, whose XMLs are committed (a build with
+    /// other pair slots leaves the committed copies alone).
+    fn committed(self) -> bool {
+        self.pairs == DEFAULT_FMU_PAIRS
+    }
 }
 
 /// The FMI version of one package.
@@ -172,19 +183,32 @@ pub(crate) fn target_dir() -> PathBuf {
         .unwrap_or_else(|| root().join("target"))
 }
 
-/// `cargo fmu [--fmi2 | --fmi3] [--cell CELL.toml]... | --test`: the PUMA FMUs, or the FMUs
-/// of each cell given, in both FMI versions unless `--fmi2` or `--fmi3` picks one; `--test`
+/// `cargo fmu [--fmi2 | --fmi3] [--pairs K] [--cell CELL.toml]... | --test`: the PUMA FMUs, or
+/// the FMUs of each cell given, in both FMI versions unless `--fmi2` or `--fmi3` picks one, with
+/// `K` `pair[k]` output slots (default 4; 0 to 16; only the default build rewrites the
+/// committed XMLs and the SSP, whose guard is the default one); `--test`
 /// builds the PUMA FMUs and runs the FMU tests of `cargo xtask test` (which build every shipped
 /// cell's FMUs) without the rest of the suite.
 pub fn run(args: &[String]) -> Result<(), String> {
     let mut cells = Vec::new();
     let (mut only2, mut only3) = (false, false);
+    let mut pairs = DEFAULT_FMU_PAIRS;
     let mut it = args.iter();
     while let Some(a) = it.next() {
         match a.as_str() {
             "--cell" => cells.push(PathBuf::from(
                 it.next().ok_or("--cell needs a cell file (CELL.toml)")?,
             )),
+            "--pairs" => {
+                let k = it.next().ok_or("--pairs needs a number of pair slots")?;
+                pairs = k
+                    .parse()
+                    .ok()
+                    .filter(|&k| k <= MAX_FMU_PAIRS)
+                    .ok_or_else(|| {
+                        format!("--pairs {k}: the pair slots are a whole number from 0 to {MAX_FMU_PAIRS}")
+                    })?;
+            }
             "--fmi2" => only2 = true,
             "--fmi3" => only3 = true,
             "--test" if args.len() == 1 => {
@@ -194,26 +218,20 @@ pub fn run(args: &[String]) -> Result<(), String> {
             other => {
                 return Err(format!(
                     "fmu: unknown argument '{other}' (usage: cargo fmu [--fmi2 | --fmi3] \
-                     [--cell CELL.toml]... or cargo fmu --test)"
+                     [--pairs K] [--cell CELL.toml]... or cargo fmu --test)"
                 ))
             }
         }
     }
-    let versions = match (only2, only3) {
-        (true, false) => Versions {
-            fmi2: true,
-            fmi3: false,
-        },
-        (false, true) => Versions {
-            fmi2: false,
-            fmi3: true,
-        },
-        _ => Versions::BOTH,
+    let versions = Versions {
+        fmi2: only2 || !only3,
+        fmi3: only3 || !only2,
+        pairs,
     };
     if cells.is_empty() {
         let fmus = build_versions(versions)?;
         // The SSP wires the FMI 2.0 guard (libcosim has no FMI 3.0), so it needs that one.
-        if versions.fmi2 {
+        if versions.fmi2 && versions.committed() {
             crate::ssp::build_all(&fmus[0])?;
         }
         return Ok(());
@@ -257,12 +275,14 @@ pub fn build() -> Result<PathBuf, String> {
 pub fn build_versions(versions: Versions) -> Result<Vec<PathBuf>, String> {
     let binary = release_binary()?;
     let date = generation_date();
-    let table = Table::puma();
+    let table = Table::puma_with_pairs(versions.pairs)?;
     let id = model_identifier(&table);
     let mut out = Vec::new();
     for v in selected(versions) {
-        let (xml_path, committed) = v.committed(&table, &id);
-        write_file(&xml_path, &committed)?;
+        if versions.committed() {
+            let (xml_path, committed) = v.committed(&table, &id);
+            write_file(&xml_path, &committed)?;
+        }
         let fmu = match v {
             Fmi::V2 => root().join(FMU_PATH),
             Fmi::V3 => root().join(FMU3_PATH),
@@ -278,7 +298,11 @@ pub fn build_versions(versions: Versions) -> Result<Vec<PathBuf>, String> {
             ("documentation/index.html", doc.as_bytes()),
         ];
         zip_to(&fmu, &entries).map_err(|e| format!("{}: {e}", fmu.display()))?;
-        eprintln!("xtask: wrote {}", fmu.display());
+        eprintln!(
+            "xtask: wrote {} ({} closest-pair slots)",
+            fmu.display(),
+            table.pair_slots()
+        );
         out.push(fmu);
     }
     Ok(out)
@@ -303,7 +327,7 @@ pub fn build_cell_versions(
     versions: Versions,
 ) -> Result<Vec<PathBuf>, String> {
     let spec = cell::load(cell_file).map_err(|e| e.to_string())?;
-    let table = Table::for_cell(&spec)?;
+    let table = CellTables::new(&spec)?.table(versions.pairs)?;
     let id = model_identifier(&table);
     let packed = resources::pack(&spec)?;
     check_packed(
@@ -317,7 +341,7 @@ pub fn build_cell_versions(
     std::fs::create_dir_all(out_dir).map_err(|e| format!("{}: {e}", out_dir.display()))?;
     let mut out = Vec::new();
     for v in selected(versions) {
-        if is_shipped(cell_file) {
+        if is_shipped(cell_file) && versions.committed() {
             // Committed like the PUMA's, so a change of a shipped cell's interface shows in
             // review (a library test compares them with the tables).
             let (xml_path, committed) = v.committed(&table, &id);
@@ -337,11 +361,12 @@ pub fn build_cell_versions(
         let fmu = out_dir.join(v.file_name(&id));
         zip_to(&fmu, &entries).map_err(|e| format!("{}: {e}", fmu.display()))?;
         eprintln!(
-            "xtask: wrote {} (cell '{}', {} + {} joints, {} resource files)",
+            "xtask: wrote {} (cell '{}', {} + {} joints, {} closest-pair slots, {} resource files)",
             fmu.display(),
             spec.name,
             table.dof(0),
             table.dof(1),
+            table.pair_slots(),
             packed.len()
         );
         out.push(fmu);
@@ -378,7 +403,7 @@ fn check_packed(
                 .map_or("?".into(), |f| f.display().to_string())
         ));
     }
-    let back_table = Table::for_cell(&back)?;
+    let back_table = CellTables::new(&back)?.table(table.pair_slots())?;
     if back_table.guid() != table.guid() {
         return Err("the packed cell's variable table differs from the original's".into());
     }
@@ -455,10 +480,20 @@ fn reference_csv(
             .map_err(|e| format!("t = {t}: {e}"))?;
         largest = largest.max(o.repulsion.force);
         let _ = write!(csv, "{t:?}");
+        let ranked = match table.pairs() {
+            Some(l) => Some((
+                l,
+                guard::pairs::closest_pairs(model, &mut data, l.k)
+                    .map_err(|e| format!("t = {t}: {e}"))?
+                    .clone(),
+            )),
+            None => None,
+        };
         let sample = Sample {
             inputs: slices(&u),
             dtau: [&t1, &t2],
             output: &o,
+            pairs: ranked.as_ref().map(|(l, r)| (*l, r)),
         };
         for v in &columns {
             let x = sample

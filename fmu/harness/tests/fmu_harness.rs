@@ -82,16 +82,17 @@ fn packaged_model_description_parses_with_every_output_in_the_model_structure() 
     let md = fmu.model_description();
     assert_eq!(md.model_name, "DualArmGuard");
     assert_eq!(md.guid, dual_arm_guard::fmi2::variables::guid());
-    assert_eq!(
-        md.num_variables(),
-        dual_arm_guard::fmi2::variables::VARIABLE_COUNT
-    );
+    let table = dual_arm_guard::fmi2::variables::Table::puma();
+    assert_eq!(md.num_variables(), table.variable_count());
+    // 28 outputs, then `pair_count` and 4 closest-pair slots of 25 variables.
+    let outputs = 28 + 1 + 4 * 25;
+    assert_eq!(table.pair_slots(), 4);
     let ms = &md.model_structure;
-    assert_eq!(ms.outputs.unknowns.len(), 28);
+    assert_eq!(ms.outputs.unknowns.len(), outputs);
     assert!(ms
         .outputs
         .unknowns
         .iter()
         .all(|u| u.dependencies.is_empty()));
-    assert_eq!(ms.initial_unknowns.unknowns.len(), 28);
+    assert_eq!(ms.initial_unknowns.unknowns.len(), outputs);
 }
