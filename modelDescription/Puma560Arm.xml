@@ -3,7 +3,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="Puma560Arm"
-  guid="{69a8d431-20db-500d-0057-07ba13becf02}"
+  guid="{31c2b6e7-8aa4-c95a-8b3d-1a993b9edd79}"
   description="One PUMA 560 arm (rigid-body dynamics, motor inertia, optional drive friction) with its joint-space tracking controller on a planned motion; input: a joint torque correction such as the DualArmGuard FMU's"
   version="0.1.0"
   generationTool="dual-arm-guard 0.1.0"
@@ -26,6 +26,8 @@
     <Unit name="s"><BaseUnit s="1"/></Unit>
     <Unit name="rad/s"><BaseUnit s="-1" rad="1"/><DisplayUnit name="deg/s" factor="57.29577951308232"/></Unit>
     <Unit name="N.m"><BaseUnit kg="1" m="2" s="-2"/></Unit>
+    <Unit name="N.m/rad"><BaseUnit kg="1" m="2" s="-2" rad="-1"/></Unit>
+    <Unit name="N.m.s/rad"><BaseUnit kg="1" m="2" s="-1" rad="-1"/></Unit>
   </UnitDefinitions>
   <LogCategories>
     <Category name="logEvents" description="Collision and joint-limit flags switching on or off"/>
@@ -157,51 +159,51 @@
     </ScalarVariable>
     <!-- index 31 -->
     <ScalarVariable name="kp[1]" valueReference="30" description="Tracking controller stiffness (N.m/rad): tau_cmd = g(q) + kp (qd - q) + kd (dqd - dq), joint 1" causality="parameter" variability="fixed">
-      <Real min="0" start="100"/>
+      <Real unit="N.m/rad" min="0" start="100"/>
     </ScalarVariable>
     <!-- index 32 -->
     <ScalarVariable name="kp[2]" valueReference="31" description="Tracking controller stiffness (N.m/rad): tau_cmd = g(q) + kp (qd - q) + kd (dqd - dq), joint 2" causality="parameter" variability="fixed">
-      <Real min="0" start="100"/>
+      <Real unit="N.m/rad" min="0" start="100"/>
     </ScalarVariable>
     <!-- index 33 -->
     <ScalarVariable name="kp[3]" valueReference="32" description="Tracking controller stiffness (N.m/rad): tau_cmd = g(q) + kp (qd - q) + kd (dqd - dq), joint 3" causality="parameter" variability="fixed">
-      <Real min="0" start="100"/>
+      <Real unit="N.m/rad" min="0" start="100"/>
     </ScalarVariable>
     <!-- index 34 -->
     <ScalarVariable name="kp[4]" valueReference="33" description="Tracking controller stiffness (N.m/rad): tau_cmd = g(q) + kp (qd - q) + kd (dqd - dq), joint 4" causality="parameter" variability="fixed">
-      <Real min="0" start="100"/>
+      <Real unit="N.m/rad" min="0" start="100"/>
     </ScalarVariable>
     <!-- index 35 -->
     <ScalarVariable name="kp[5]" valueReference="34" description="Tracking controller stiffness (N.m/rad): tau_cmd = g(q) + kp (qd - q) + kd (dqd - dq), joint 5" causality="parameter" variability="fixed">
-      <Real min="0" start="100"/>
+      <Real unit="N.m/rad" min="0" start="100"/>
     </ScalarVariable>
     <!-- index 36 -->
     <ScalarVariable name="kp[6]" valueReference="35" description="Tracking controller stiffness (N.m/rad): tau_cmd = g(q) + kp (qd - q) + kd (dqd - dq), joint 6" causality="parameter" variability="fixed">
-      <Real min="0" start="100"/>
+      <Real unit="N.m/rad" min="0" start="100"/>
     </ScalarVariable>
     <!-- index 37 -->
     <ScalarVariable name="kd[1]" valueReference="36" description="Tracking controller damping (N.m.s/rad), joint 1" causality="parameter" variability="fixed">
-      <Real min="0" start="20"/>
+      <Real unit="N.m.s/rad" min="0" start="20"/>
     </ScalarVariable>
     <!-- index 38 -->
     <ScalarVariable name="kd[2]" valueReference="37" description="Tracking controller damping (N.m.s/rad), joint 2" causality="parameter" variability="fixed">
-      <Real min="0" start="20"/>
+      <Real unit="N.m.s/rad" min="0" start="20"/>
     </ScalarVariable>
     <!-- index 39 -->
     <ScalarVariable name="kd[3]" valueReference="38" description="Tracking controller damping (N.m.s/rad), joint 3" causality="parameter" variability="fixed">
-      <Real min="0" start="20"/>
+      <Real unit="N.m.s/rad" min="0" start="20"/>
     </ScalarVariable>
     <!-- index 40 -->
     <ScalarVariable name="kd[4]" valueReference="39" description="Tracking controller damping (N.m.s/rad), joint 4" causality="parameter" variability="fixed">
-      <Real min="0" start="20"/>
+      <Real unit="N.m.s/rad" min="0" start="20"/>
     </ScalarVariable>
     <!-- index 41 -->
     <ScalarVariable name="kd[5]" valueReference="40" description="Tracking controller damping (N.m.s/rad), joint 5" causality="parameter" variability="fixed">
-      <Real min="0" start="20"/>
+      <Real unit="N.m.s/rad" min="0" start="20"/>
     </ScalarVariable>
     <!-- index 42 -->
     <ScalarVariable name="kd[6]" valueReference="41" description="Tracking controller damping (N.m.s/rad), joint 6" causality="parameter" variability="fixed">
-      <Real min="0" start="20"/>
+      <Real unit="N.m.s/rad" min="0" start="20"/>
     </ScalarVariable>
     <!-- index 43 -->
     <ScalarVariable name="plan.profile[1]" valueReference="42" description="Planned motion: 0 = none (hold q0), 1 = ramp (constant velocity), 2 = quintic (zero velocity and acceleration at both ends), joint 1" causality="parameter" variability="fixed">

@@ -202,9 +202,10 @@ impl Variables {
 }
 
 /// Units a model may use, with their exponents of the SI base units kg, m, s and of rad, for
-/// `UnitDefinitions` (which lists those the model uses, in this order). The last one is only
-/// used by cells with prismatic joints (whose angles, rates and torques are m, m/s and N).
-pub const UNITS: [(&str, [i32; 4]); 11] = [
+/// `UnitDefinitions` (which lists those the model uses, in this order). `m/s` is only used by
+/// cells with prismatic joints (whose angles, rates and torques are m, m/s and N), `m/rad` by
+/// the closest-pair slots' Jacobian rows, `N.m/rad` and `N.m.s/rad` by the plant's gains.
+pub const UNITS: [(&str, [i32; 4]); 13] = [
     ("rad", [0, 0, 0, 1]),
     ("s", [0, 0, 1, 0]),
     ("rad/s", [0, 0, -1, 1]),
@@ -215,6 +216,8 @@ pub const UNITS: [(&str, [i32; 4]); 11] = [
     ("N", [1, 1, -2, 0]),
     ("1", [0, 0, 0, 0]),
     ("m/rad", [0, 1, 0, -1]),
+    ("N.m/rad", [1, 2, -2, -1]),
+    ("N.m.s/rad", [1, 2, -1, -1]),
     ("m/s", [0, 1, -1, 0]),
 ];
 

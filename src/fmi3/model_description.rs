@@ -67,6 +67,8 @@ fn type_name(unit: &str) -> String {
         "m" => "Length",
         "m/s" => "Velocity",
         "m/rad" => "DistancePerAngle",
+        "N.m/rad" => "TorquePerAngle",
+        "N.m.s/rad" => "TorquePerAngularVelocity",
         "N" => "Force",
         "s" => "Time",
         "1" => "Ratio",

@@ -156,8 +156,7 @@ pub const ROWS: [Row; 15] = [
     Row {
         name: "kp",
         role: Role::Kp,
-        // N·m/rad and N·m·s/rad are not among the glue's unit definitions: said in the text.
-        unit: None,
+        unit: Some("N.m/rad"),
         start: Some(100.0),
         min: Some(0.0),
         description: "Tracking controller stiffness (N.m/rad): tau_cmd = g(q) + kp (qd - q) + kd (dqd - dq)",
@@ -166,7 +165,7 @@ pub const ROWS: [Row; 15] = [
     Row {
         name: "kd",
         role: Role::Kd,
-        unit: None,
+        unit: Some("N.m.s/rad"),
         start: Some(20.0),
         min: Some(0.0),
         description: "Tracking controller damping (N.m.s/rad)",
